@@ -155,48 +155,33 @@ def env_config(protocol: Protocol, controller: Controller, guidance: str = "hold
     )
 
 
-def _pinned_reset(venv, cases: list[dict]) -> np.ndarray:
-    """Reset every sub-env of ``venv`` to its case (seed and pinned scenario); the observations.
+CASE_BOOKKEEPING = ("seed", "kind", "seed_index")  # case keys that are not reset options
 
-    Uses the vector env's per-index reset (``_reset_indices``): sub-env ``i`` gets the
-    generator ``np_random(case.seed)`` and the options of its case, exactly as a single
-    ``FinFlutterEnv.reset(seed=case.seed, options=...)`` would.
+
+def _pinned_reset(venv, cases: list[dict]) -> tuple[np.ndarray, list[dict]]:
+    """Reset every sub-env of ``venv`` to its case (seed and pinned scenario): (observations, scenarios).
+
+    Sub-env ``i`` is reset exactly as a single ``FinFlutterEnv.reset(seed=case.seed,
+    options=...)`` would (the vector env's per-env reset options).
     """
-    from gymnasium.utils import seeding
-
-    seeds = [int(c["seed"]) for c in cases]
-    venv.reset(seed=seeds)
-    venv._rngs = [seeding.np_random(s)[0] for s in seeds]
-    groups: dict[tuple, list[int]] = {}
-    for i, c in enumerate(cases):
-        opts = {k: v for k, v in c.items() if k not in ("seed", "kind", "seed_index")}
-        groups.setdefault(tuple(sorted((k, _hashable(v)) for k, v in opts.items())), []).append(i)
-    for key, idx in groups.items():
-        venv._reset_indices(np.asarray(idx), {k: _unhash(v) for k, v in key})
-    venv._autoreset[:] = False
-    return venv._obs(venv._stepper.states)
-
-
-def _hashable(v):
-    return tuple(sorted(v.items())) if isinstance(v, dict) else v
-
-
-def _unhash(v):
-    return dict(v) if isinstance(v, tuple) else v
+    per_env = [{k: v for k, v in c.items() if k not in CASE_BOOKKEEPING} for c in cases]
+    obs, info = venv.reset(seed=[int(c["seed"]) for c in cases], options={"per_env": per_env})
+    return obs, info["scenario"]
 
 
 def rollout(controller: Controller, cases: list[dict], protocol: Protocol, guidance: bool = False) -> Rollout:
     """Run ``controller`` on every case in one batch; record what the metrics need."""
+    from gymnasium.vector import AutoresetMode
+
     from flutter_env.envs.vector import FinFlutterVectorEnv
     from flutter_env.model.assembly import IN_CMD, IN_UAUG
 
     t0 = time.perf_counter()
     cfg = env_config(protocol, controller, "steps" if guidance else "hold")
     N = len(cases)
-    venv = FinFlutterVectorEnv(N, cfg)
-    obs = _pinned_reset(venv, cases)
+    venv = FinFlutterVectorEnv(N, cfg, autoreset_mode=AutoresetMode.DISABLED)
+    obs, scen = _pinned_reset(venv, cases)
     system = venv.system
-    scen = [s.to_info() for s in venv._scenarios]
     controller.reset(EnvInfo(N, cfg, system, scen))
     T = cfg.n_steps
     ix = system.idx
@@ -208,7 +193,6 @@ def rollout(controller: Controller, cases: list[dict], protocol: Protocol, guida
     alive = np.zeros((T, N), bool)
     done = np.zeros(N, bool)
     n_clipped = np.zeros(N, np.int64)
-    rows = np.arange(N)
     for k in range(T):
         a = np.asarray(controller.act(obs), dtype=np.float64)
         if a.shape != (N, 1):
@@ -216,11 +200,11 @@ def rollout(controller: Controller, cases: list[dict], protocol: Protocol, guida
         bad = ~np.isfinite(a[:, 0]) | (np.abs(a[:, 0]) > 1.0)
         n_clipped += bad & ~done
         a = np.clip(np.nan_to_num(a, nan=0.0), -1.0, 1.0)
-        cmd = venv._arr.command[rows, min(k, T - 1)]
-        obs, _r, term, _trunc, info = venv._advance(a)
+        cmd = venv.command
+        obs, _r, term, _trunc, info = venv.step(a)
         live = ~done
         alive[k] = live
-        X = venv._stepper.states
+        X = venv.states
         if cfg.action_mode == "voltage":
             u_aug, cmd_eff = a[:, 0] * cfg.max_voltage, cmd
         else:

@@ -107,7 +107,6 @@ def run_bench(quick: bool = False) -> dict:
 
     from flutter_env.model.assembly import FinActuatorSystem
     from flutter_env.model.parameters import default_params
-    from flutter_env.sim import _kernels as kr
     from flutter_env.sim.batch import BatchStepper
     from flutter_env.sim.fast import DEFAULT_LEVELS, DEFAULT_SUBSTEP, FastStepper, MatrixSets, simulate_fast
     from flutter_env.sim.metrics import summarize
@@ -129,17 +128,17 @@ def run_bench(quick: bool = False) -> dict:
     sim_s = 1.0 if quick else 4.0
     n_steps = int(round(sim_s / h))
 
-    def single():
+    def single() -> int:
+        """The whole trajectory in one kernel call; the number of located switches."""
         st.reset(delta0=delta0)
-        kr.advance(st._mat, st.rows, st.x, st.fs, st.is_, st.tp, 0.0, 0.0, 0.0, n_steps, st.ip, st.cp,
-                   st._scr, st._norec, 1)
+        return st.step(n_steps)[1]["n_events"]
 
     single()  # compile / warm up
     w = _best(single, 3)
     out["single_simulated_s"] = sim_s
     out["single_realtime_factor"] = sim_s / w
     out["single_ns_per_substep"] = w / n_steps * 1e9
-    out["single_switches_per_s"] = float(st.is_[kr.IS_NFP] + st.is_[kr.IS_NSAT]) / sim_s
+    out["single_switches_per_s"] = float(single()) / sim_s
     simulate_fast(system, speed, 0.05, delta0)
     w_sf = _best(lambda: simulate_fast(system, speed, sim_s, delta0), 2)
     out["simulate_fast_realtime_factor"] = sim_s / w_sf

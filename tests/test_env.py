@@ -188,3 +188,48 @@ def test_sb3_vecenv_adapter_autoresets_same_step():
     assert done.all() and all(i["TimeLimit.truncated"] for i in infos)
     assert all("terminal_observation" in i for i in infos)
     env.close()
+
+
+def test_vector_env_masked_and_per_env_reset_and_disabled_autoreset():
+    """Public vector API: per-env pinned options and seeds reproduce single envs; a masked reset
+    leaves the other sub-envs' episodes alone; DISABLED never autoresets."""
+    from gymnasium.vector import AutoresetMode
+
+    from flutter_env.envs.vector import FinFlutterVectorEnv
+
+    eid = "flutter_env/FinFlutter-LightFriction-v0"
+    kw = {"episode_duration": 0.02, "sensor_noise_deg": 0.01}
+    venv = gym.make_vec(eid, num_envs=3, vectorization_mode="vector_entry_point",
+                        autoreset_mode=AutoresetMode.DISABLED, **kw)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.DISABLED
+    per_env = [{"speed": 700.0}, {"speed": 900.0, "delta0_deg": 2.0}, None]
+    seeds = [5, 17, 2]
+    obs, info = venv.reset(seed=seeds, options={"per_env": per_env, "freeplay_deg": 0.3})
+    assert [s["speed_m_s"] for s in venv.unwrapped.scenarios][:2] == [700.0, 900.0]
+    singles = [gym.make(eid, **kw) for _ in range(3)]
+    for i, e in enumerate(singles):
+        oi, _ = e.reset(seed=seeds[i], options={"freeplay_deg": 0.3, **(per_env[i] or {})})
+        np.testing.assert_array_equal(obs[i], oi)
+        assert info["scenario"][i] == e.unwrapped.scenario.to_info()
+    a = np.full((3, 1), 0.1, np.float32)
+    for _ in range(20):  # the 20-step episode, step for step with the single envs
+        obs, r, te, tr, _ = venv.step(a)
+        for i, e in enumerate(singles):
+            oi, ri, _, tri, _ = e.step(a[i])
+            np.testing.assert_array_equal(obs[i], oi)
+            assert r[i] == ri and tr[i] == tri
+    assert tr.all()
+    obs, r, te, tr, _ = venv.step(a)  # DISABLED: past the end it keeps stepping, never resets
+    assert tr.all() and (r != 0).all()
+    X1 = venv.unwrapped.states.copy()
+    obs2, info2 = venv.reset(options={"reset_mask": np.array([False, True, False])})
+    assert info2["scenario"][0] is None and info2["scenario"][1] is not None
+    np.testing.assert_array_equal(venv.unwrapped.states[[0, 2]], X1[[0, 2]])
+    np.testing.assert_array_equal(obs2[[0, 2]], obs[[0, 2]])
+    with pytest.raises(ParameterError, match="reset_mask"):
+        venv.reset(options={"reset_mask": np.array([1, 0, 1])})
+    with pytest.raises(ParameterError, match="per_env"):
+        venv.reset(options={"per_env": [{}]})
+    with pytest.raises(ParameterError, match="autoreset_mode"):
+        FinFlutterVectorEnv(2, autoreset_mode=AutoresetMode.SAME_STEP)
+    venv.close()

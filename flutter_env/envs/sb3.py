@@ -4,15 +4,19 @@ SB3 expects same-step autoreset: when a sub-environment's episode ends, ``step_w
 returns the first observation of its next episode and puts the last one in
 ``infos[i]["terminal_observation"]`` (with ``"TimeLimit.truncated"`` for time limits).
 This adapter does exactly that on :class:`~flutter_env.envs.vector.FinFlutterVectorEnv`
-(one compiled call per step for all sub-environments).
+(one compiled call per step for all sub-environments), run with
+``autoreset_mode=DISABLED``: the adapter resets the finished sub-environments itself with
+``reset(options={"reset_mask": done})``.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from flutter_env.envs.vector import REWARD_KEYS, FinFlutterVectorEnv
+from flutter_env.errors import ParameterError
 
 
 class SB3VecEnv(VecEnv):
@@ -25,7 +29,11 @@ class SB3VecEnv(VecEnv):
                 from flutter_env.envs import scenario_config
 
                 config = scenario_config(config)
-            vector_env = FinFlutterVectorEnv(num_envs, config, **overrides)
+            vector_env = FinFlutterVectorEnv(num_envs, config, autoreset_mode=AutoresetMode.DISABLED,
+                                             **overrides)
+        elif vector_env.autoreset_mode != AutoresetMode.DISABLED:
+            raise ParameterError("SB3VecEnv(vector_env=...) needs a FinFlutterVectorEnv made with "
+                                 f"autoreset_mode=AutoresetMode.DISABLED (got {vector_env.autoreset_mode})")
         self.venv = vector_env
         super().__init__(vector_env.num_envs, vector_env.single_observation_space,
                          vector_env.single_action_space)
@@ -43,7 +51,7 @@ class SB3VecEnv(VecEnv):
 
     def step_wait(self):
         v = self.venv
-        obs, rew, term, trunc, info = v._advance(self._actions)
+        obs, rew, term, trunc, info = v.step(self._actions)
         done = term | trunc
         infos = [{"friction_power_w": float(info["friction_power_w"][i]),
                   **{f"reward_{k}": float(info[f"reward_{k}"][i]) for k in REWARD_KEYS}}
@@ -55,8 +63,7 @@ class SB3VecEnv(VecEnv):
                 infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
                 infos[i]["termination_reason"] = info["termination_reason"][i]
                 infos[i]["friction_energy_j"] = float(info["friction_energy_j"][i])
-            v._reset_indices(idx)
-            obs = v._obs(v._stepper.states)
+            obs, _ = v.reset(options={"reset_mask": done})
         return obs, rew.astype(np.float32), done, infos
 
     def close(self) -> None:

@@ -5,9 +5,27 @@ compiled call per control step (:class:`~flutter_env.sim.batch.BatchStepper`) an
 computes observations and rewards with the same vectorised code as the single env
 (:mod:`flutter_env.envs.core`). Sub-environment ``i`` reset with seed ``s`` draws its
 scenarios from the same generator as ``FinFlutterEnv`` reset with seed ``s + i``, so
-the two match step for step. Autoreset follows Gymnasium's ``NEXT_STEP`` mode: the
-step after an episode ends resets that sub-environment (its action is ignored, reward
-0). :class:`~flutter_env.envs.sb3.SB3VecEnv` adapts it to Stable-Baselines3.
+the two match step for step. Autoreset follows Gymnasium's ``NEXT_STEP`` mode by
+default: the step after an episode ends resets that sub-environment (its action is
+ignored, reward 0). With ``autoreset_mode=AutoresetMode.DISABLED`` :meth:`step` never
+resets; the caller resets finished sub-environments with
+``reset(options={"reset_mask": mask})`` (Gymnasium's convention), which is how
+:class:`~flutter_env.envs.sb3.SB3VecEnv` (Stable-Baselines3, same-step autoreset) and
+the evaluation protocol drive it.
+
+Public API beyond Gymnasium's ``VectorEnv``:
+
+* ``reset(seed=..., options=...)``: ``seed`` is an int (sub-env ``i`` gets ``seed + i``)
+  or a list of ``num_envs`` seeds; ``options`` holds pinned scenario values shared by
+  every sub-env (``flutter_env.envs.scenario.PINNABLE``: ``speed``, ``delta0_deg``, …),
+  plus ``"reset_mask"`` (bool array of shape ``(num_envs,)``: reset only these; the
+  others keep their episode) and ``"per_env"`` (a list of ``num_envs`` dicts or ``None``:
+  pinned values of each sub-env, over the shared ones). Sub-env ``i`` reset with seed
+  ``s`` and options ``o`` is exactly ``FinFlutterEnv.reset(seed=s, options=o)``.
+* :attr:`states` (the physical state of each sub-env, SI), :attr:`command` (the guidance
+  command δ_cmd [rad] each sub-env applies at its next step) and :attr:`scenarios` (each
+  sub-env's episode scenario, as in the reset info, where a sub-env not reset by a masked
+  reset has ``None``).
 
 ``gymnasium.make_vec("flutter_env/FinFlutter-LightFriction-v0", num_envs=1024,
 vectorization_mode="vector_entry_point")``.
@@ -29,6 +47,8 @@ from flutter_env.envs.fin_flutter import action_value, build_system, observation
 from flutter_env.envs.scenario import draw_scenario
 from flutter_env.errors import ParameterError
 
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED)
+
 REWARD_KEYS = ("lco", "friction", "effort", "tracking")
 
 
@@ -37,10 +57,13 @@ class FinFlutterVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, config: FinFlutterConfig | dict | None = None, **overrides):
+    def __init__(self, num_envs: int = 1, config: FinFlutterConfig | dict | None = None, *,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **overrides):
         overrides.pop("max_episode_steps", None)
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ParameterError(f"num_envs must be an integer >= 1 (got {num_envs!r})")
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.cfg = make_config(config, **overrides)
         self.num_envs = num_envs
         self.system = build_system(self.cfg)
@@ -94,11 +117,13 @@ class FinFlutterVectorEnv(VectorEnv):
             self._frames[idx, :-1] = self._frames[idx, 1:]
         self._frames[idx, -1] = f
 
-    def _reset_indices(self, idx: np.ndarray, options: dict | None = None) -> None:
+    def _reset_indices(self, idx: np.ndarray, options: dict | None = None,
+                       per_env: list[dict | None] | None = None) -> None:
         bs = self._batch()
         base_fr = self.system.params.friction
         for i in idx:
-            sc = draw_scenario(self.cfg, self._rngs[i], base_fr, options)
+            opts = {**(options or {}), **((per_env[i] if per_env is not None else None) or {})}
+            sc = draw_scenario(self.cfg, self._rngs[i], base_fr, opts)
             self._scenarios[i] = sc
             self._arr.put(int(i), sc, self.cfg)
         a = self._arr
@@ -119,20 +144,71 @@ class FinFlutterVectorEnv(VectorEnv):
     def _obs(self, X: np.ndarray) -> np.ndarray:
         return core.observation(self._frames, X, self._ix, self.cfg)
 
+    def _seed_list(self, seed: int | list[int] | None) -> list[int] | None:
+        if seed is None:
+            return None
+        n = self.num_envs
+        seeds = list(seed) if isinstance(seed, (list, tuple)) else [int(seed) + i for i in range(n)]
+        if len(seeds) != self.num_envs:
+            raise ParameterError(f"seed list must have num_envs = {self.num_envs} entries")
+        return seeds
+
+    def _reset_mask(self, mask) -> np.ndarray:
+        if mask is None:
+            return np.ones(self.num_envs, bool)
+        m = np.asarray(mask)
+        if m.shape != (self.num_envs,) or m.dtype != np.bool_:
+            raise ParameterError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) "
+                                 f"(got dtype {m.dtype}, shape {m.shape})")
+        return m
+
+    def _per_env_options(self, per_env) -> list[dict | None] | None:
+        if per_env is None:
+            return None
+        per_env = list(per_env)
+        if len(per_env) != self.num_envs or not all(o is None or isinstance(o, dict) for o in per_env):
+            raise ParameterError(f"options['per_env'] must be a list of num_envs = {self.num_envs} dicts "
+                                 "or None")
+        return per_env
+
+    def _require_reset(self):
+        if self._stepper is None:
+            raise RuntimeError("call reset() first")
+        return self._stepper
+
     # ------------------------------------------------------------ API
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
-        if seed is not None:
-            if isinstance(seed, (list, tuple)):
-                seeds = list(seed)
-            else:
-                seeds = [int(seed) + i for i in range(self.num_envs)]
-            if len(seeds) != self.num_envs:
-                raise ParameterError(f"seed list must have num_envs = {self.num_envs} entries")
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        idx = np.arange(self.num_envs)
-        self._reset_indices(idx, options)
-        self._autoreset[:] = False
-        return self._obs(self._stepper.states), {"scenario": [s.to_info() for s in self._scenarios]}
+        """Reset the sub-envs (all, or those of ``options["reset_mask"]``); see the module doc."""
+        opts = dict(options or {})
+        mask = self._reset_mask(opts.pop("reset_mask", None))
+        per_env = self._per_env_options(opts.pop("per_env", None))
+        seeds = self._seed_list(seed)
+        idx = np.flatnonzero(mask)
+        if seeds is not None:
+            for i in idx:
+                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        self._reset_indices(idx, opts, per_env)
+        self._autoreset[idx] = False
+        # the reset info names the scenario of each sub-env reset now (None for the others)
+        scen = [s.to_info() if m else None for s, m in zip(self._scenarios, mask, strict=True)]
+        return self._obs(self._stepper.states), {"scenario": scen}
+
+    @property
+    def states(self) -> np.ndarray:
+        """``(num_envs, n_state)`` physical state of every sub-env (SI; ``system.idx`` names the columns)."""
+        return self._require_reset().states
+
+    @property
+    def command(self) -> np.ndarray:
+        """``(num_envs,)`` guidance command δ_cmd [rad] each sub-env applies at its next step."""
+        self._require_reset()
+        return self._arr.command[np.arange(self.num_envs), np.minimum(self._k, self._n_steps - 1)]
+
+    @property
+    def scenarios(self) -> list[dict]:
+        """Each sub-env's episode scenario (``Scenario.to_info()``: speed, δ0, e, guidance, friction)."""
+        self._require_reset()
+        return [s.to_info() for s in self._scenarios]
 
     def _advance(self, actions: np.ndarray):
         """One control step of every env, without autoreset: (obs, reward, term, trunc, info)."""
@@ -185,6 +261,8 @@ class FinFlutterVectorEnv(VectorEnv):
     def step(self, actions):
         if self._stepper is None:
             raise RuntimeError("call reset() before step()")
+        if self.autoreset_mode == AutoresetMode.DISABLED:
+            return self._advance(actions)
         was = self._autoreset.copy()
         self._skip_noise[:] = was
         obs, reward, term, trunc, info = self._advance(actions)
@@ -201,6 +279,17 @@ class FinFlutterVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs):
         self._stepper = None
+
+
+def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
+    try:
+        m = AutoresetMode(mode)
+    except ValueError:
+        m = None
+    if m not in AUTORESET_MODES:
+        raise ParameterError(f"autoreset_mode must be one of {[x.value for x in AUTORESET_MODES]} "
+                             f"(got {mode!r}; SB3VecEnv gives same-step autoreset)")
+    return m
 
 
 class _Subset:
