@@ -120,11 +120,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "and friction")
     p.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
 
-    # the evaluation protocol lives in agents/ (it imports SB3 and torch): parse it there
-    p = sub.add_parser("evaluate", add_help=False,
-                       help="benchmark controllers and friction designs (agents/protocol.md); "
-                            "flutter-env evaluate --help for its options")
-    p.add_argument("rest", nargs=argparse.REMAINDER)
+    # commands other packages plug in (``evaluate``: the agents' benchmark protocol, which
+    # imports SB3 and torch) parse their own arguments; listed here by name only
+    for name, ep in sorted(plugin_commands().items()):
+        p = sub.add_parser(name, add_help=False,
+                           help=f"from {ep.value.split(':')[0]}; flutter-env {name} --help for its options")
+        p.add_argument("rest", nargs=argparse.REMAINDER)
 
     p = sub.add_parser("bench", help="performance benchmark of the integrators")
     p.add_argument("--quick", action="store_true", help="smaller problem sizes (smoke run)")
@@ -573,12 +574,25 @@ COMMANDS = {"config": cmd_config, "simulate": cmd_simulate, "sweep": cmd_sweep, 
             "stiffness": cmd_stiffness, "bench": cmd_bench, "reproduce": cmd_reproduce}
 
 
+PLUGIN_GROUP = "flutter_env.commands"  # entry-point group: name -> main(argv) -> exit code
+
+
+def plugin_commands() -> dict:
+    """Subcommands other installed packages declare in the ``flutter_env.commands`` entry-point group.
+
+    ``flutter-env evaluate`` is one: the agents package declares it in pyproject.toml, so
+    the library finds the application without importing it.
+    """
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=PLUGIN_GROUP) if ep.name not in COMMANDS}
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["evaluate"]:
-        from agents.evaluate import main as evaluate_main
-
-        return evaluate_main(argv[1:])
+    plugin = plugin_commands().get(argv[0]) if argv else None
+    if plugin is not None:
+        return plugin.load()(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)

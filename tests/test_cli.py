@@ -129,3 +129,19 @@ def test_evaluate_is_wired_into_the_cli(capsys):
         main(["evaluate", "--help"])
     assert exc.value.code == 0
     assert "--baselines" in capsys.readouterr().out
+
+
+def test_the_library_never_imports_agents():
+    """flutter_env finds ``evaluate`` through its entry point, never by importing the application."""
+    import ast
+    from pathlib import Path
+
+    import flutter_env
+
+    offenders = []
+    for f in Path(flutter_env.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            offenders += [f"{f.name}: {n}" for n in names if n == "agents" or n.startswith("agents.")]
+    assert offenders == []
