@@ -93,8 +93,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.linalg import expm
-from scipy.optimize import brentq
 
+from flutter_env.analysis.numerics import first_upcrossing
 from flutter_env.errors import ParameterError, check_finite, check_positive
 from flutter_env.model.assembly import IN_DF, IN_ONE, IN_TEXT, FinActuatorSystem
 from flutter_env.model.fin import AeroMatrices, FinStructure
@@ -681,12 +681,11 @@ def _harmonic_balance(m: ActuatorModel, w: float, Ta: float, preload: float, fr,
         return A * abs(k - w * w * J) - Ta
 
     r = np.array([resid(a, None if nf is None else nf[i]) for i, a in enumerate(grid)])
-    up = np.nonzero((r[:-1] < 0) & (r[1:] >= 0))[0]
-    if up.size == 0:
+    A = first_upcrossing(resid, grid, r, xtol=1e-14, rtol=1e-10)
+    if A is None:
         raise ParameterError(f"no harmonic-balance amplitude found at {w / (2 * math.pi):.4g} Hz "
                              "(check --amplitude)")
-    i = int(up[0])
-    return float(brentq(resid, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-10))
+    return A
 
 
 def dynamic_stiffness(source, method: str, freqs_hz, torque_amplitude: float | None = None,

@@ -18,8 +18,8 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import brentq
 
+from flutter_env.analysis.numerics import first_upcrossing, mac
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import IN_TB, FinActuatorSystem
 from flutter_env.model.parameters import SystemParams
@@ -90,11 +90,9 @@ def flutter_eig(system: FinActuatorSystem, v_min: float = 0.0, v_max: float = 20
     g0 = max_growth(system, 0.0, friction)
     if g[0] >= 0:
         return FlutterPoint(float(v_min), _freq_at(system, v_min, friction), "eig", v_min, v_max, g0)
-    up = np.nonzero((g[:-1] < 0) & (g[1:] >= 0))[0]
-    if up.size == 0:
+    vf = first_upcrossing(lambda v: max_growth(system, v, friction), speeds, g, xtol=xtol)
+    if vf is None:
         return FlutterPoint(None, None, "eig", v_min, v_max, g0)
-    k = int(up[0])
-    vf = brentq(lambda v: max_growth(system, v, friction), speeds[k], speeds[k + 1], xtol=xtol)
     return FlutterPoint(float(vf), _freq_at(system, vf, friction), "eig", v_min, v_max, g0)
 
 
@@ -125,14 +123,13 @@ def track_modes(system: FinActuatorSystem, speeds: np.ndarray, f_max_hz: float =
         if j == 0:
             perm = np.arange(nmod)
         else:
-            mac = np.abs(vec0.conj().T @ vec) ** 2 / np.outer(
-                np.sum(np.abs(vec0) ** 2, 0), np.sum(np.abs(vec) ** 2, 0))
+            corr = mac(vec0, vec)
             perm = np.full(nmod, -1)
             for _ in range(min(nmod, lam.size)):
-                a, b = np.unravel_index(np.argmax(mac), mac.shape)
+                a, b = np.unravel_index(np.argmax(corr), corr.shape)
                 perm[a] = b
-                mac[a, :] = -1
-                mac[:, b] = -1
+                corr[a, :] = -1
+                corr[:, b] = -1
         ok = perm >= 0
         sel = lam[perm[ok]]
         freq[j, ok] = np.abs(sel) / (2 * math.pi)
