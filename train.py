@@ -222,12 +222,12 @@ def shaped(venv, cfg: dict):
         raise SystemExit(
             f"train.py: error: reward_shaping.mode must be none, bounded, log or clip (got {mode!r})"
         )
-    from flutter_env.envs import scenario_config
+    from flutter_env.envs import observation, scenario_config
 
     ecfg = scenario_config(cfg["env_id"], **cfg["env_kwargs"])
     # newest frame's fin rate in the raw observation, and its scale [rad/s per unit]
-    rate_col = (ecfg.frame_stack - 1) * 9 + 3
-    rate_unit = math.radians(ecfg.obs_angle_deg) * 2 * math.pi * 50.0
+    rate_col = observation.column("fin_rate", ecfg.frame_stack)
+    rate_unit = observation.rate_unit(ecfg.obs_angle_deg)
     rate_ref = (
         math.radians(float(sh.get("fin_rate_ref_deg", 0.2)))
         * 2

@@ -37,7 +37,8 @@ from typing import Any
 import numpy as np
 
 from flutter_env.envs.config import FinFlutterConfig
-from flutter_env.envs.core import N_FRAME, RATE_SCALE
+from flutter_env.envs.core import RATE_SCALE
+from flutter_env.envs.observation import FRAME_INDEX, angle_unit, newest_frame
 from flutter_env.model.assembly import FinActuatorSystem
 
 #: Env config fields a controller may set (observation / action conventions, not the scenario).
@@ -54,18 +55,8 @@ CONTROLLER_FIELDS = (
     "params",
 )
 
-#: Positions of the signals in one observation frame (flutter_env.envs.fin_flutter.OBS_NAMES).
-OBS = {
-    "sensor_angle": 0,
-    "sensor_rate": 1,
-    "fin_angle": 2,
-    "fin_rate": 3,
-    "current": 4,
-    "command": 5,
-    "error": 6,
-    "prev_action": 7,
-    "speed": 8,
-}
+#: Positions of the signals in one observation frame (flutter_env.envs.observation).
+OBS = FRAME_INDEX
 
 
 @dataclass
@@ -80,22 +71,21 @@ class EnvInfo:
 
 def last_frame(obs: np.ndarray, cfg: FinFlutterConfig) -> np.ndarray:
     """The newest 9-entry frame of each observation row, ``(N, 9)``."""
-    k = cfg.frame_stack
-    return obs[:, (k - 1) * N_FRAME : k * N_FRAME]
+    return newest_frame(obs, cfg.frame_stack)
 
 
 def physical(frame: np.ndarray, cfg: FinFlutterConfig, system: FinActuatorSystem) -> dict[str, np.ndarray]:
     """Undo the observation scaling of a frame: angles [rad], rates [rad/s], current [A], speed [m/s]."""
-    a = math.radians(cfg.obs_angle_deg)
+    a, ix = angle_unit(cfg.obs_angle_deg), FRAME_INDEX
     return {
-        "ys": frame[:, 0] * a,
-        "ys_dot": frame[:, 1] * a * RATE_SCALE,
-        "delta": frame[:, 2] * a,
-        "delta_dot": frame[:, 3] * a * RATE_SCALE,
-        "i": frame[:, 4] * system.params.motor.i_max,
-        "cmd": frame[:, 5] * a,
-        "prev_action": frame[:, 7],
-        "speed": frame[:, 8] * cfg.speed_max,
+        "ys": frame[:, ix["sensor_angle"]] * a,
+        "ys_dot": frame[:, ix["sensor_rate"]] * a * RATE_SCALE,
+        "delta": frame[:, ix["fin_angle"]] * a,
+        "delta_dot": frame[:, ix["fin_rate"]] * a * RATE_SCALE,
+        "i": frame[:, ix["current"]] * system.params.motor.i_max,
+        "cmd": frame[:, ix["command"]] * a,
+        "prev_action": frame[:, ix["prev_action"]],
+        "speed": frame[:, ix["speed"]] * cfg.speed_max,
     }
 
 

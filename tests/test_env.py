@@ -233,3 +233,23 @@ def test_vector_env_masked_and_per_env_reset_and_disabled_autoreset():
     with pytest.raises(ParameterError, match="autoreset_mode"):
         FinFlutterVectorEnv(2, autoreset_mode=AutoresetMode.SAME_STEP)
     venv.close()
+
+
+def test_observation_layout_names_the_frame_core_writes():
+    """flutter_env.envs.observation reads back what core.frames writes, by name."""
+    from flutter_env.envs import observation as ob
+
+    from flutter_env.envs.vector import FinFlutterVectorEnv
+
+    env = FinFlutterVectorEnv(1, {"frame_stack": 3, "obs_angle_deg": 0.5, "sensor_noise_deg": 0.0,
+                                  "speed": 700.0})
+    obs, _ = env.reset(seed=1, options={"delta0_deg": 0.3})
+    for _ in range(5):
+        obs, *_ = env.step(np.array([[0.2]], np.float32))
+    x, ix = env.states[0], env.system.idx
+    frame = ob.newest_frame(obs, 3)[0]
+    assert frame[ob.FRAME_INDEX["prev_action"]] == pytest.approx(0.2)
+    obs = obs[0]
+    assert obs[ob.column("fin_angle", 3)] * ob.angle_unit(0.5) == pytest.approx(x[ix["delta"]], rel=1e-6)
+    assert obs[ob.column("fin_rate", 3)] * ob.rate_unit(0.5) == pytest.approx(x[ix["delta_dot"]], rel=1e-6)
+    assert obs[ob.column("speed", 3, frame=0)] * env.cfg.speed_max == pytest.approx(700.0)

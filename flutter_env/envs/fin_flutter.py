@@ -17,13 +17,13 @@ from gymnasium import spaces
 from flutter_env.config import set_parameter
 from flutter_env.envs import core
 from flutter_env.envs.config import FinFlutterConfig, make_config
+from flutter_env.envs.observation import FRAME_NAMES
 from flutter_env.envs.scenario import Scenario, draw_scenario
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.parameters import default_params
 
-OBS_NAMES = ("sensor_angle", "sensor_rate", "fin_angle", "fin_rate", "current", "command", "error",
-             "prev_action", "speed")
+OBS_NAMES = FRAME_NAMES  # one observation frame (flutter_env.envs.observation)
 
 
 def build_system(cfg: FinFlutterConfig) -> FinActuatorSystem:
