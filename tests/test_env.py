@@ -238,7 +238,6 @@ def test_vector_env_masked_and_per_env_reset_and_disabled_autoreset():
 def test_observation_layout_names_the_frame_core_writes():
     """flutter_env.envs.observation reads back what core.frames writes, by name."""
     from flutter_env.envs import observation as ob
-
     from flutter_env.envs.vector import FinFlutterVectorEnv
 
     env = FinFlutterVectorEnv(1, {"frame_stack": 3, "obs_angle_deg": 0.5, "sensor_noise_deg": 0.0,

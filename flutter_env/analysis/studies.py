@@ -264,6 +264,116 @@ def _resolve_integrator(name: str) -> str:
 
 
 # ------------------------------------------------------------------ the runner
+def _check_study(variants: Sequence[Variant], speeds: Sequence[float], duration: float, window: float,
+                 delta_limit_deg: float) -> np.ndarray:
+    """Validate a study's inputs; the speeds sorted ascending."""
+    if not variants:
+        raise ParameterError("a study needs at least one variant")
+    sp = np.sort(np.asarray([float(v) for v in speeds], dtype=float))
+    if sp.size == 0 or np.any(~np.isfinite(sp)) or np.any(sp < 0):
+        raise ParameterError("study speeds must be finite and >= 0 m/s")
+    check_positive("duration", duration)
+    check_positive("window", window)
+    check_positive("delta_limit_deg", delta_limit_deg)
+    for v in variants:
+        if abs(v.delta0_deg) >= delta_limit_deg:
+            raise ParameterError(f"delta0 must be within (-{delta_limit_deg:g}, {delta_limit_deg:g}) deg "
+                                 f"(got {v.delta0_deg:g})")
+    return sp
+
+
+class _Progress:
+    """Fractional progress onto a tqdm bar that counts whole runs."""
+
+    def __init__(self, bar, n_runs: int):
+        self.bar, self.n_runs = bar, n_runs
+        self.done, self.reported = 0.0, 0
+
+    def tick(self, x: float) -> None:
+        self.done += x
+        k = min(int(self.done + 1e-9), self.n_runs) - self.reported
+        if k > 0:
+            self.bar.update(k)
+            self.reported += k
+
+    def finish(self) -> None:
+        if self.reported < self.n_runs:
+            self.bar.update(self.n_runs - self.reported)
+
+
+def _run_fast(variants: Sequence[Variant], vparams: list[SystemParams], sp: np.ndarray, keep_set: set,
+              duration: float, window: float, delta_limit_deg: float,
+              tick: Callable[[float], None]) -> tuple[list[list[dict]], list[list[dict]]]:
+    """Every variant on the batched fast integrator, one batch per distinct matrix set."""
+    points: list[list[dict]] = [[] for _ in variants]
+    histories: list[list[dict]] = [[] for _ in variants]
+    groups: dict[str, _Group] = {}
+    for i, p in enumerate(vparams):
+        key = _matrix_key(p)
+        if key not in groups:
+            groups[key] = _Group(FinActuatorSystem(p))
+        groups[key].members.append(i)
+    for g in groups.values():
+        m = g.members
+        speeds_b = np.tile(sp, len(m))
+        d0 = np.repeat([math.radians(variants[i].delta0_deg) for i in m], sp.size)
+        e = np.repeat([math.radians(vparams[i].screw.freeplay_deg) for i in m], sp.size)
+        fr = {k: np.repeat([float(getattr(vparams[i].friction, k)) for i in m], sp.size) for k in LUGRE_NAMES}
+        fr["enabled"] = np.repeat([1.0 if vparams[i].friction.enabled else 0.0 for i in m], sp.size)
+        kp = np.array([(i, float(s)) in keep_set for i in m for s in sp])
+        pts, hist = _run_batch(g.system, speeds_b, d0, e, fr, duration, window,
+                               math.radians(delta_limit_deg), kp, tick)
+        for slot, i in enumerate(m):
+            points[i] = pts[slot * sp.size:(slot + 1) * sp.size]
+        for j, (t, d) in hist.items():
+            i = m[j // sp.size]
+            histories[i].append({"speed_m_s": float(speeds_b[j]), "t_s": t.tolist(),
+                                 "delta_deg": np.degrees(d).tolist()})
+    return points, histories
+
+
+def _reference_point(r: dict, window: float, duration: float) -> dict:
+    """A study point from one ``run_release`` result (growth rate from the amplitude ratio)."""
+    ratio = r["amplitude_ratio"]
+    ratio_ok = ratio is not None and math.isfinite(ratio)
+    rate = math.log(ratio) / (0.5 * min(window, 0.5 * duration)) if ratio_ok and ratio > 0 else None
+    keys = ("classification", "amplitude_deg", "amplitude_over_e", "frequency_hz", "mean_deg", "t_diverged_s")
+    return {k: r[k] for k in keys} | {"amplitude_ratio": ratio if ratio_ok else None,
+                                      "growth_rate_per_s": rate}
+
+
+def _run_reference(variants: Sequence[Variant], vparams: list[SystemParams], sp: np.ndarray, integ: str,
+                   duration: float, window: float, delta_limit_deg: float, jobs: int,
+                   tick: Callable[[float], None]) -> list[list[dict]]:
+    """Every (variant, speed) as one ``run_release`` in a process pool."""
+    from flutter_env.sim.release import ReleaseCase
+
+    work = [(vparams[i], ReleaseCase(speed=float(s), duration=duration, delta0_deg=v.delta0_deg,
+                                     integrator=integ, delta_limit_deg=delta_limit_deg, window=window))
+            for i, v in enumerate(variants) for s in sp]
+    points: list[list[dict]] = [[] for _ in variants]
+    for k, r in enumerate(_pool_runs(work, jobs, tick)):
+        points[k // sp.size].append(_reference_point(r, window, duration))
+    return points
+
+
+def _study_line(v: Variant, base: SystemParams, sp: np.ndarray, pts: list[dict], hist: list[dict], integ: str,
+                duration: float, window: float, delta_limit_deg: float) -> dict:
+    """One variant's result dict (see the module docstring)."""
+    cls = [q["classification"] for q in pts]
+    on, last = onset(sp.tolist(), cls)
+    d = {"schema": STUDY_SCHEMA, **v.describe(base), "integrator": integ, "duration_s": float(duration),
+         "window_s": float(min(window, 0.5 * duration)), "delta_limit_deg": float(delta_limit_deg),
+         "speeds_m_s": sp.tolist(), "classification": cls,
+         **{k: [_none(q[k]) for q in pts] for k in ("amplitude_deg", "amplitude_over_e", "frequency_hz",
+                                                    "mean_deg", "amplitude_ratio", "growth_rate_per_s",
+                                                    "t_diverged_s")},
+         "onset_speed_m_s": on, "last_converged_speed_m_s": last}
+    if hist:
+        d["histories"] = hist
+    return d
+
+
 def run_study(base: SystemParams, variants: Sequence[Variant], speeds: Sequence[float], *,
               duration: float = 3.0, window: float = 0.5, delta_limit_deg: float = 10.0,
               integrator: str = "auto", jobs: int = 0, progress: bool = True, desc: str = "study",
@@ -287,110 +397,31 @@ def run_study(base: SystemParams, variants: Sequence[Variant], speeds: Sequence[
     Returns:
         One dict per variant (see the module docstring), in the order given.
     """
-    if not variants:
-        raise ParameterError("a study needs at least one variant")
-    sp = np.sort(np.asarray([float(v) for v in speeds], dtype=float))
-    if sp.size == 0 or np.any(~np.isfinite(sp)) or np.any(sp < 0):
-        raise ParameterError("study speeds must be finite and >= 0 m/s")
-    check_positive("duration", duration)
-    check_positive("window", window)
-    check_positive("delta_limit_deg", delta_limit_deg)
-    for v in variants:
-        if abs(v.delta0_deg) >= delta_limit_deg:
-            raise ParameterError(f"delta0 must be within (-{delta_limit_deg:g}, {delta_limit_deg:g}) deg "
-                                 f"(got {v.delta0_deg:g})")
+    sp = _check_study(variants, speeds, duration, window, delta_limit_deg)
     integ = _resolve_integrator(integrator)
     vparams = [v.params(base) for v in variants]
-    keep_set = {(int(i), float(s)) for i, s in keep}
     n_runs = len(variants) * sp.size
-
     own_bar = bar is None
     if own_bar:
         from tqdm import tqdm
 
         bar = tqdm(total=n_runs, desc=desc, unit="run", file=sys.stderr, disable=not progress)
-
-    acc = [0.0, 0]  # runs done (fractional), runs reported to the bar
-
-    def tick(x: float) -> None:
-        acc[0] += x
-        k = min(int(acc[0] + 1e-9), n_runs) - acc[1]
-        if k > 0:
-            bar.update(k)
-            acc[1] += k
-
-    points: list[list[dict]] = [[] for _ in variants]
-    histories: list[list[dict]] = [[] for _ in variants]
+    prog = _Progress(bar, n_runs)
     try:
         if integ == "fast":
-            groups: dict[str, _Group] = {}
-            for i, p in enumerate(vparams):
-                key = _matrix_key(p)
-                if key not in groups:
-                    groups[key] = _Group(FinActuatorSystem(p))
-                groups[key].members.append(i)
-            for g in groups.values():
-                m = g.members
-                speeds_b = np.tile(sp, len(m))
-                d0 = np.repeat([math.radians(variants[i].delta0_deg) for i in m], sp.size)
-                e = np.repeat([math.radians(vparams[i].screw.freeplay_deg) for i in m], sp.size)
-                fr = {k: np.repeat([float(getattr(vparams[i].friction, k)) for i in m], sp.size)
-                      for k in LUGRE_NAMES}
-                fr["enabled"] = np.repeat([1.0 if vparams[i].friction.enabled else 0.0 for i in m], sp.size)
-                kp = np.array([(i, float(s)) in keep_set for i in m for s in sp])
-                pts, hist = _run_batch(g.system, speeds_b, d0, e, fr, duration, window,
-                                       math.radians(delta_limit_deg), kp, tick)
-                for slot, i in enumerate(m):
-                    points[i] = pts[slot * sp.size:(slot + 1) * sp.size]
-                for j, (t, d) in hist.items():
-                    i = m[j // sp.size]
-                    histories[i].append({"speed_m_s": float(speeds_b[j]), "t_s": t.tolist(),
-                                         "delta_deg": np.degrees(d).tolist()})
+            keep_set = {(int(i), float(s)) for i, s in keep}
+            points, histories = _run_fast(variants, vparams, sp, keep_set, duration, window, delta_limit_deg,
+                                          prog.tick)
         else:
-            from flutter_env.sim.release import ReleaseCase
-
-            work = [(vparams[i], ReleaseCase(speed=float(s), duration=duration, delta0_deg=v.delta0_deg,
-                                             integrator=integ, delta_limit_deg=delta_limit_deg,
-                                             window=window))
-                    for i, v in enumerate(variants) for s in sp]
-            res = _pool_runs(work, jobs, tick)
-            for k, r in enumerate(res):
-                i = k // sp.size
-                rate = (math.log(r["amplitude_ratio"]) / (0.5 * min(window, 0.5 * duration))
-                        if r["amplitude_ratio"] is not None and math.isfinite(r["amplitude_ratio"])
-                        and r["amplitude_ratio"] > 0 else None)
-                points[i].append({k2: r[k2] for k2 in ("classification", "amplitude_deg", "amplitude_over_e",
-                                                       "frequency_hz", "mean_deg", "t_diverged_s")}
-                                 | {"amplitude_ratio": r["amplitude_ratio"]
-                                    if r["amplitude_ratio"] is not None
-                                    and math.isfinite(r["amplitude_ratio"]) else None,
-                                    "growth_rate_per_s": rate})
-        if acc[1] < n_runs:
-            bar.update(n_runs - acc[1])
+            points = _run_reference(variants, vparams, sp, integ, duration, window, delta_limit_deg, jobs,
+                                    prog.tick)
+            histories = [[] for _ in variants]
+        prog.finish()
     finally:
         if own_bar:
             bar.close()
-
-    out = []
-    for i, v in enumerate(variants):
-        pts = points[i]
-        cls = [q["classification"] for q in pts]
-        on, last = onset(sp.tolist(), cls)
-        d = {"schema": STUDY_SCHEMA, **v.describe(base), "integrator": integ, "duration_s": float(duration),
-             "window_s": float(min(window, 0.5 * duration)), "delta_limit_deg": float(delta_limit_deg),
-             "speeds_m_s": sp.tolist(), "classification": cls,
-             "amplitude_deg": [_none(q["amplitude_deg"]) for q in pts],
-             "amplitude_over_e": [_none(q["amplitude_over_e"]) for q in pts],
-             "frequency_hz": [_none(q["frequency_hz"]) for q in pts],
-             "mean_deg": [_none(q["mean_deg"]) for q in pts],
-             "amplitude_ratio": [_none(q["amplitude_ratio"]) for q in pts],
-             "growth_rate_per_s": [_none(q["growth_rate_per_s"]) for q in pts],
-             "t_diverged_s": [_none(q["t_diverged_s"]) for q in pts],
-             "onset_speed_m_s": on, "last_converged_speed_m_s": last}
-        if histories[i]:
-            d["histories"] = histories[i]
-        out.append(d)
-    return out
+    return [_study_line(v, base, sp, points[i], histories[i], integ, duration, window, delta_limit_deg)
+            for i, v in enumerate(variants)]
 
 
 def growth_zero_speed(study: dict) -> float | None:
