@@ -245,10 +245,11 @@ def run_bench(quick: bool = False) -> dict:
 
 def main() -> None:
     """``python -m flutter_env.bench [--quick]``: print the figures as JSON."""
-    import json
     import sys
 
-    print(json.dumps(run_bench(quick="--quick" in sys.argv[1:]), indent=2))
+    from flutter_env.strict_json import dumps
+
+    print(dumps(run_bench(quick="--quick" in sys.argv[1:]), indent=2))
 
 
 if __name__ == "__main__":

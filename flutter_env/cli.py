@@ -9,7 +9,6 @@ their units are documented in docs/cli.md. Bad input prints one line
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -156,8 +155,9 @@ def _integrator(name: str) -> str:
 
 def _emit(args, data: dict, lines: list[str]) -> None:
     if args.json:
-        json.dump(data, sys.stdout, indent=2, default=float)
-        sys.stdout.write("\n")
+        from flutter_env.strict_json import dumps
+
+        sys.stdout.write(dumps(data, indent=2) + "\n")
     else:
         print("\n".join(lines))
 
@@ -198,13 +198,19 @@ def _case(args, speed: float):
                        integrator=_integrator(args.integrator), delta_limit_deg=args.delta_limit_deg)
 
 
+def _num(value: float | None, fmt: str, missing: str = "-") -> str:
+    """``value`` formatted, or ``missing`` where it is undefined (JSON null)."""
+    return missing if value is None or not math.isfinite(value) else format(value, fmt)
+
+
 def _summary_lines(r: dict) -> list[str]:
     ae = "" if r["amplitude_over_e"] is None else f"  (A/e = {r['amplitude_over_e']:.3f})"
     div = "" if r["t_diverged_s"] is None else f"  diverged at t = {r['t_diverged_s']:.4f} s"
     return [f"speed {r['speed_m_s']:.2f} m/s, e = {r['freeplay_deg']:g} deg, friction {r['friction']}, "
             f"delta0 = {r['delta0_deg']:g} deg, {r['integrator']} integrator",
             f"class: {r['classification']}{div}",
-            f"amplitude: {r['amplitude_deg']:.5f} deg{ae}, frequency {r['frequency_hz']:.3f} Hz",
+            f"amplitude: {_num(r['amplitude_deg'], '.5f')} deg{ae}, "
+            f"frequency {_num(r['frequency_hz'], '.3f')} Hz",
             f"mean friction power: {r['mean_friction_power_w']:.4f} W, friction energy "
             f"{r['friction_energy_j']:.4f} J",
             f"wall time {r['wall_time_s']:.3f} s ({r['realtime_factor'] or 0:.1f}x real time)"]
@@ -252,10 +258,12 @@ def _sweep_worker(job):
 
 
 def onset_speed(points: list[dict]) -> tuple[float | None, float | None]:
-    """(first speed whose class is not converged, last converged speed below it)."""
+    """(first speed with an LCO or divergence, last speed below it without one)."""
+    from flutter_env.sim.metrics import ONSET_CLASSES
+
     last = None
     for r in sorted(points, key=lambda r: r["speed_m_s"]):
-        if r["classification"] != "converged":
+        if r["classification"] in ONSET_CLASSES:
             return r["speed_m_s"], last
         last = r["speed_m_s"]
     return None, last
@@ -304,8 +312,9 @@ def cmd_sweep(args) -> int:
     lines = [f"{'speed m/s':>10} {'class':>10} {'A deg':>10} {'A/e':>8} {'f Hz':>8} {'P_f W':>9}"]
     for r in points:
         ae = "-" if r["amplitude_over_e"] is None else f"{r['amplitude_over_e']:.3f}"
-        lines.append(f"{r['speed_m_s']:10.2f} {r['classification']:>10} {r['amplitude_deg']:10.5f} "
-                     f"{ae:>8} {r['frequency_hz']:8.3f} {r['mean_friction_power_w']:9.4f}")
+        lines.append(f"{r['speed_m_s']:10.2f} {r['classification']:>10} "
+                     f"{_num(r['amplitude_deg'], '10.5f'):>10} {ae:>8} {_num(r['frequency_hz'], '8.3f'):>8} "
+                     f"{r['mean_friction_power_w']:9.4f}")
     lines.append(f"onset of oscillation: {onset if onset is not None else 'none in range'} m/s "
                  f"(last converged: {last})")
     for sd in data.get("studies", []):

@@ -10,7 +10,6 @@ Every file is written atomically.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -19,6 +18,7 @@ import numpy as np
 from flutter_env.io import atomic_path
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.sim.reference import Trajectory
+from flutter_env.strict_json import dumps
 
 
 def save_trajectory(out: Path, system: FinActuatorSystem, tr: Trajectory, summary: dict) -> dict:
@@ -31,7 +31,7 @@ def save_trajectory(out: Path, system: FinActuatorSystem, tr: Trajectory, summar
             np.savez_compressed(fh, t=tr.t, states=tr.states, state_names=np.array(system.layout.names),
                                 delta=tr.delta, delta_dot=tr.delta_dot, current=tr.current,
                                 voltage=tr.voltage, friction_torque=tr.friction_torque,
-                                friction_power=tr.friction_power, summary=json.dumps(summary, default=float))
+                                friction_power=tr.friction_power, summary=dumps(summary))
     cols = np.column_stack([tr.t, np.degrees(tr.delta), np.degrees(tr.delta_dot), tr.current, tr.voltage,
                             tr.friction_torque, tr.friction_power])
     with atomic_path(files["csv"]) as tmp:
@@ -63,8 +63,8 @@ def plot_trajectory(path: Path, system: FinActuatorSystem, tr: Trajectory, summa
             ax[0].axhline(s, color="gray", lw=0.6, ls="--")
     ax[0].set_ylabel("fin angle δ [deg]")
     ax[0].set_title(f"V = {summary['speed_m_s']:g} m/s, e = {e:g}°, friction {summary['friction']}: "
-                    f"{summary['classification']}, A = {summary['amplitude_deg']:.3g}°, "
-                    f"f = {summary['frequency_hz']:.3g} Hz", fontsize=9)
+                    f"{summary['classification']}, A = {_fmt(summary['amplitude_deg'])}°, "
+                    f"f = {_fmt(summary['frequency_hz'])} Hz", fontsize=9)
     ax[1].plot(tr.t, tr.voltage, lw=0.7, label="voltage [V]")
     ax[1].plot(tr.t, tr.current, lw=0.7, label="current [A]")
     ax[1].legend(loc="upper right", fontsize=8)
@@ -75,3 +75,8 @@ def plot_trajectory(path: Path, system: FinActuatorSystem, tr: Trajectory, summa
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)
+
+
+def _fmt(value: float | None) -> str:
+    """3 significant digits, or "-" where the value is undefined."""
+    return "-" if value is None or not math.isfinite(value) else f"{value:.3g}"

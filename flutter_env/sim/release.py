@@ -16,11 +16,11 @@ import numpy as np
 from flutter_env.errors import ParameterError, check_finite, check_nonnegative, check_positive
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.parameters import SystemParams
-from flutter_env.sim.metrics import summarize
+from flutter_env.sim.metrics import ClassificationRules, classify
 from flutter_env.sim.reference import Trajectory, simulate_reference
 
 INTEGRATORS = ("fast", "reference")
-RESULT_SCHEMA = "flutter_env.release/1"
+RESULT_SCHEMA = "flutter_env.release/2"
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,10 @@ class ReleaseCase:
             raise ParameterError(f"--delta0-deg must be in (-{self.delta_limit_deg:g}, "
                                  f"{self.delta_limit_deg:g}) (got {d0:g})")
         check_positive("--window", self.window)
+        shortest = 2 * ClassificationRules().min_window_s
+        if self.duration < shortest:
+            raise ParameterError(f"--duration must be >= {shortest:g} s to classify the run "
+                                 f"(got {self.duration:g})")
 
 
 def fast_available() -> bool:
@@ -69,9 +73,10 @@ def integrate(system: FinActuatorSystem, case: ReleaseCase) -> Trajectory:
 
 def summarize_release(system: FinActuatorSystem, case: ReleaseCase, tr: Trajectory) -> dict:
     """Flat JSON-ready summary of a release run (units in the key names)."""
-    window = min(case.window, 0.5 * case.duration)
-    sm = summarize(tr.t, tr.delta, freeplay=system.e, delta0=math.radians(case.delta0_deg),
-                   diverged=tr.diverged, t_diverged=tr.t_diverged, window=window)
+    rules = ClassificationRules(window_s=case.window).for_duration(case.duration)
+    window = rules.window_s
+    sm = classify(tr.t, tr.delta, freeplay=system.e, delta0=math.radians(case.delta0_deg),
+                  diverged=tr.diverged, t_diverged=tr.t_diverged, rules=rules)
     sel = tr.t >= tr.t[-1] - window if tr.t.size else np.zeros(0, bool)
     p_win = float(np.mean(tr.friction_power[sel])) if sel.any() else 0.0
     energy = float(np.trapezoid(tr.friction_power, tr.t)) if tr.t.size > 1 else 0.0
@@ -89,8 +94,11 @@ def summarize_release(system: FinActuatorSystem, case: ReleaseCase, tr: Trajecto
         "amplitude_over_e": sm.amplitude_over_e,
         "frequency_hz": sm.frequency_hz,
         "amplitude_ratio": sm.amplitude_ratio,
+        "growth_rate_per_s": sm.growth_rate_per_s,
         "mean_deg": sm.mean_deg,
-        "t_diverged_s": tr.t_diverged,
+        "drift_deg": sm.drift_deg,
+        "n_cycles": sm.n_cycles,
+        "t_diverged_s": sm.t_diverged,
         "mean_friction_power_w": p_win,
         "friction_energy_j": energy,
         "max_current_a": float(np.max(np.abs(tr.current))) if tr.t.size else 0.0,
