@@ -259,14 +259,9 @@ def _sweep_worker(job):
 
 def onset_speed(points: list[dict]) -> tuple[float | None, float | None]:
     """(first speed with an LCO or divergence, last speed below it without one)."""
-    from flutter_env.sim.metrics import ONSET_CLASSES
+    from flutter_env.sim.metrics import onset
 
-    last = None
-    for r in sorted(points, key=lambda r: r["speed_m_s"]):
-        if r["classification"] in ONSET_CLASSES:
-            return r["speed_m_s"], last
-        last = r["speed_m_s"]
-    return None, last
+    return onset([r["speed_m_s"] for r in points], [r["classification"] for r in points])
 
 
 def run_sweep(params, cases, jobs: int = 0, progress: bool = True) -> list[dict]:

@@ -19,6 +19,7 @@ from flutter_env.analysis.studies import (
 from flutter_env.cli import main
 from flutter_env.errors import ParameterError
 from flutter_env.model.parameters import default_params
+from flutter_env.sim.metrics import CLASSES
 from flutter_env.sim.release import ReleaseCase, fast_available, run_release
 
 pytestmark = pytest.mark.skipif(not fast_available(), reason="needs the compiled fast integrator")
@@ -87,7 +88,7 @@ def test_results_json_has_measured_linear_point(quick_run):
                                    "nominal", "sigma1x0.1", "sigma1x10"}
     for line in res["studies"].values():
         assert len(line["classification"]) == len(line["speeds_m_s"]) == len(line["amplitude_deg"])
-        assert set(line["classification"]) <= {"converged", "LCO", "diverged"}
+        assert set(line["classification"]) <= set(CLASSES)
 
 
 @pytest.mark.parametrize("variant,speed", [

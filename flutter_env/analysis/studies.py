@@ -3,8 +3,8 @@
 A *study* releases the fin from ``δ0`` at every speed of a grid for each of a list of
 :class:`Variant` s (initial deflection, freeplay, friction sheet on/off, LuGre factors,
 any other parameter) and classifies every run with
-:func:`flutter_env.sim.metrics.summarize`, exactly as :func:`flutter_env.sim.release.run_release`
-does (same analysis window, same thresholds).
+:func:`flutter_env.sim.metrics.classify`, exactly as :func:`flutter_env.sim.release.run_release`
+does (same analysis window, same rules).
 
 Execution
     With the fast integrator every run goes through the batched stepper
@@ -20,10 +20,9 @@ Execution
     process pool of :func:`~flutter_env.sim.release.run_release`.
 
 Results (JSON-ready, units in the key names) per variant: ``speeds_m_s``,
-``classification``, ``amplitude_deg`` (half peak-to-peak, last quarter of the window),
-``amplitude_over_e``, ``frequency_hz``, ``mean_deg``, ``amplitude_ratio``,
-``growth_rate_per_s`` (``ln(amplitude_ratio)/(window/2)``: the envelope growth rate of a
-linear response), ``onset_speed_m_s`` (first non-converged speed) and
+``classification``, ``amplitude_deg``, ``amplitude_over_e``, ``frequency_hz``,
+``mean_deg``, ``amplitude_ratio``, ``growth_rate_per_s`` (as ``simulate``, docs/cli.md),
+``onset_speed_m_s`` (first speed with an LCO or divergence) and
 ``last_converged_speed_m_s``.
 """
 
@@ -42,7 +41,7 @@ from flutter_env.errors import ParameterError, check_finite, check_positive
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.friction import LUGRE_NAMES
 from flutter_env.model.parameters import SystemParams
-from flutter_env.sim.metrics import summarize
+from flutter_env.sim.metrics import ClassificationRules, classify, onset
 
 __all__ = ["Variant", "run_study", "onset", "growth_zero_speed", "delta0_variants", "freeplay_variants",
            "scale_variants", "friction_variants", "LUGRE_FACTORS", "STUDY_SCHEMA"]
@@ -133,16 +132,6 @@ def friction_variants(**common) -> list[Variant]:
 
 
 # ------------------------------------------------------------------ helpers
-def onset(speeds: Sequence[float], classes: Sequence[str]) -> tuple[float | None, float | None]:
-    """(first speed whose class is not ``converged``, last converged speed below it) [m/s]."""
-    last = None
-    for v, c in sorted(zip(speeds, classes, strict=True)):
-        if c != "converged":
-            return float(v), last
-        last = float(v)
-    return None, last
-
-
 def _none(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
@@ -165,13 +154,12 @@ def _matrix_key(p: SystemParams) -> str:
 
 def _point(t: np.ndarray, delta: np.ndarray, *, e: float, delta0: float, diverged: bool,
            t_div: float | None, window: float) -> dict:
-    sm = summarize(t, delta, freeplay=e, delta0=delta0, diverged=diverged, t_diverged=t_div, window=window)
-    ratio = sm.amplitude_ratio
-    rate = math.log(ratio) / (0.5 * window) if (math.isfinite(ratio) and ratio > 0) else None
+    sm = classify(t, delta, freeplay=e, delta0=delta0, diverged=diverged, t_diverged=t_div,
+                  rules=ClassificationRules(window_s=window))
     return {"classification": sm.classification, "amplitude_deg": sm.amplitude_deg,
             "amplitude_over_e": sm.amplitude_over_e, "frequency_hz": sm.frequency_hz,
-            "mean_deg": sm.mean_deg, "amplitude_ratio": ratio if math.isfinite(ratio) else None,
-            "growth_rate_per_s": rate, "t_diverged_s": t_div}
+            "mean_deg": sm.mean_deg, "amplitude_ratio": sm.amplitude_ratio,
+            "growth_rate_per_s": sm.growth_rate_per_s, "t_diverged_s": sm.t_diverged}
 
 
 def _run_batch(system: FinActuatorSystem, speeds: np.ndarray, delta0: np.ndarray, freeplay: np.ndarray,

@@ -34,6 +34,7 @@ the window, 5 % growth), kept unchanged so that v1 numbers reproduce.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -241,3 +242,13 @@ def _cycle_trend(t: np.ndarray, x: np.ndarray, ups: np.ndarray) -> tuple[np.ndar
     means = np.array([np.mean(x[a:b]) for a, b in zip(idx[:-1], idx[1:], strict=True)])
     line = np.polyfit(mids, means, 1) if mids.size >= 2 else np.array([0.0, means[0]])
     return line, float(means[-1])
+
+
+def onset(speeds: Sequence[float], classes: Sequence[str]) -> tuple[float | None, float | None]:
+    """(lowest speed classified LCO or diverged, highest speed below it that is not) [m/s]."""
+    last = None
+    for v, c in sorted(zip(speeds, classes, strict=True)):
+        if c in ONSET_CLASSES:
+            return float(v), last
+        last = float(v)
+    return None, last
