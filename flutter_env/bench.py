@@ -107,14 +107,10 @@ def run_bench(quick: bool = False) -> dict:
 
     from flutter_env.model.assembly import FinActuatorSystem
     from flutter_env.model.parameters import default_params
-    from flutter_env.sim.batch import BatchStepper
-    from flutter_env.sim.fast import DEFAULT_LEVELS, DEFAULT_SUBSTEP, FastStepper, MatrixSets, simulate_fast
-    from flutter_env.sim.metrics import summarize
-    from flutter_env.sim.reference import simulate_reference
+    from flutter_env.sim.fast import DEFAULT_LEVELS, DEFAULT_SUBSTEP
 
     system = FinActuatorSystem(default_params())
     h, levels, dt = DEFAULT_SUBSTEP, DEFAULT_LEVELS, 1e-3
-    n_sub = round(dt / h)
     delta0 = math.radians(0.5)
     speed = find_lco_speed(system, delta0, np.arange(770.0, 1001.0, 10.0)) or 864.0
     out: dict = {"schema": SCHEMA, "speed_m_s": speed, "freeplay_deg": math.degrees(system.e),
@@ -122,8 +118,24 @@ def run_bench(quick: bool = False) -> dict:
                  "friction": "nominal" if system.friction_on else "none", "substep_s": h, "levels": levels,
                  "control_dt_s": dt, "threads": int(numba.get_num_threads()),
                  "load_average_1min": float(os.getloadavg()[0]) if hasattr(os, "getloadavg") else None}
+    out.update(_single_core(system, speed, delta0, h, levels, dt, quick))
+    out.update(_batched(system, speed, h, levels, dt, quick))
+    out.update(_against_reference(system, speed, delta0, h, dt, quick))
+    out.update(GOALS)
+    amp_ok = out["lco_amplitude_rel_diff"] is not None and abs(out["lco_amplitude_rel_diff"]) <= 5e-3
+    out["meets_goals"] = bool(out["single_realtime_factor"] >= GOALS["goal_single_realtime_factor"]
+                              and out["batch_steps_per_s"] >= GOALS["goal_batch_steps_per_s"]
+                              and (out["best_speedup_within_goal"] or 0.0) >= GOALS["goal_speedup"]
+                              and amp_ok)
+    return out
 
-    # ---- one trajectory, one core
+
+def _single_core(system, speed: float, delta0: float, h: float, levels: int, dt: float, quick: bool) -> dict:
+    """One trajectory on one core: real-time factor, env-step cost, cost of a new speed."""
+    from flutter_env.sim.fast import FastStepper, MatrixSets, simulate_fast
+
+    out: dict = {}
+    n_sub = round(dt / h)
     st = FastStepper(system, speed, h, levels=levels)
     sim_s = 1.0 if quick else 4.0
     n_steps = int(round(sim_s / h))
@@ -158,8 +170,13 @@ def run_bench(quick: bool = False) -> dict:
         st.set_speed(speed)
     out["cached_speed_us"] = (time.perf_counter() - t0) / 100 * 1e6
     out["matrix_set_kb"] = sets.nbytes_per_set / 1e3
+    return out
 
-    # ---- batch, every core
+
+def _batched(system, speed: float, h: float, levels: int, dt: float, quick: bool) -> dict:
+    """Throughput of the batched stepper on every core (16 distinct speeds, and all distinct)."""
+    from flutter_env.sim.batch import BatchStepper
+
     rng = np.random.default_rng(0)
 
     def batch_rate(n: int, n_speeds: int) -> tuple[float, float]:
@@ -185,6 +202,7 @@ def run_bench(quick: bool = False) -> dict:
             best = min(best, time.perf_counter() - t0)
         return n * k / best, setup
 
+    out: dict = {}
     n_traj = 256 if quick else 1024
     n_speeds = 16
     rate, setup = batch_rate(n_traj, n_speeds)
@@ -194,8 +212,20 @@ def run_bench(quick: bool = False) -> dict:
     rate, setup = batch_rate(n_all, n_all)
     out.update(batch_all_distinct_speeds=n_all, batch_all_distinct_steps_per_s=rate,
                batch_all_distinct_setup_s=setup)
+    return out
 
-    # ---- against the reference simulator
+
+def _rel_diff(x: float, ref: float) -> float | None:
+    """``x/ref - 1``; None when the reference is 0 or missing."""
+    return x / ref - 1.0 if ref else None
+
+
+def _against_reference(system, speed: float, delta0: float, h: float, dt: float, quick: bool) -> dict:
+    """Speed-up over the reference simulator and the LCO differences, at 1, 2 and 4 substeps."""
+    from flutter_env.sim.fast import simulate_fast
+    from flutter_env.sim.metrics import summarize
+    from flutter_env.sim.reference import simulate_reference
+
     dur = 0.3 if quick else 1.0
     window = 0.5 * dur
     rtol = 1e-9
@@ -204,14 +234,14 @@ def run_bench(quick: bool = False) -> dict:
     sr, sf = (summarize(tr.t, tr.delta, freeplay=system.e, delta0=delta0, diverged=tr.diverged, window=window)
               for tr in (ref, fast))
     k_s = fast.info["kernel_time"]
-    out.update(reference_duration_s=dur, reference_rtol=rtol, reference_wall_s=ref.wall_time,
+    out = dict(reference_duration_s=dur, reference_rtol=rtol, reference_wall_s=ref.wall_time,
                fast_wall_s=fast.wall_time, fast_kernel_s=k_s, speedup=ref.wall_time / fast.wall_time,
                speedup_kernel=ref.wall_time / k_s,
                lco_classification=sr.classification, lco_window_s=window,
                lco_amplitude_ref_deg=sr.amplitude_deg, lco_amplitude_fast_deg=sf.amplitude_deg,
                lco_frequency_ref_hz=sr.frequency_hz, lco_frequency_fast_hz=sf.frequency_hz,
-               lco_amplitude_rel_diff=sf.amplitude_deg / sr.amplitude_deg - 1.0 if sr.amplitude_deg else None,
-               lco_frequency_rel_diff=sf.frequency_hz / sr.frequency_hz - 1.0 if sr.frequency_hz else None)
+               lco_amplitude_rel_diff=_rel_diff(sf.amplitude_deg, sr.amplitude_deg),
+               lco_frequency_rel_diff=_rel_diff(sf.frequency_hz, sr.frequency_hz))
     # ---- the same comparison at coarser substeps: speed against accuracy
     rows = []
     for hh in (h, 2 * h, 4 * h):
@@ -222,10 +252,8 @@ def run_bench(quick: bool = False) -> dict:
         sm = summarize(tr.t, tr.delta, freeplay=system.e, delta0=delta0, diverged=tr.diverged, window=window)
         rows.append({"substep_s": hh, "speedup": ref.wall_time / tr.wall_time,
                      "speedup_kernel": ref.wall_time / tr.info["kernel_time"],
-                     "lco_amplitude_rel_diff": sm.amplitude_deg / sr.amplitude_deg - 1.0 if sr.amplitude_deg
-                     else None,
-                     "lco_frequency_rel_diff": sm.frequency_hz / sr.frequency_hz - 1.0 if sr.frequency_hz
-                     else None})
+                     "lco_amplitude_rel_diff": _rel_diff(sm.amplitude_deg, sr.amplitude_deg),
+                     "lco_frequency_rel_diff": _rel_diff(sm.frequency_hz, sr.frequency_hz)})
     out["speedup_by_substep"] = rows
     within = [r for r in rows if r["lco_amplitude_rel_diff"] is not None
               and abs(r["lco_amplitude_rel_diff"]) <= GOALS["goal_lco_amplitude_rel_diff"]]
@@ -233,12 +261,6 @@ def run_bench(quick: bool = False) -> dict:
     out["best_speedup_within_goal"] = best["speedup"] if best else None
     out["best_speedup_substep_s"] = best["substep_s"] if best else None
     out["best_speedup_lco_amplitude_rel_diff"] = best["lco_amplitude_rel_diff"] if best else None
-    out.update(GOALS)
-    amp_ok = out["lco_amplitude_rel_diff"] is not None and abs(out["lco_amplitude_rel_diff"]) <= 5e-3
-    out["meets_goals"] = bool(out["single_realtime_factor"] >= GOALS["goal_single_realtime_factor"]
-                              and out["batch_steps_per_s"] >= GOALS["goal_batch_steps_per_s"]
-                              and (out["best_speedup_within_goal"] or 0.0) >= GOALS["goal_speedup"]
-                              and amp_ok)
     return out
 
 

@@ -187,28 +187,9 @@ class VgResult:
                 "intersections": [{"speed_m_s": v, "frequency_hz": f} for v, f in self.intersections]}
 
 
-def vg_flutter(model: AeroelasticModel, reference_hz: np.ndarray, v_min: float = 0.0, v_max: float = 2000.0,
-               n_k: int = 120, refine: bool = True) -> VgResult:
-    """Iterative V–g solution with frequency-dependent stiffness (Fig. 11).
-
-    Args:
-        model: the aeroelastic model.
-        reference_hz: frequency points [Hz] at which ``K(ω)`` is frozen (the paper: 82 points
-            in 40–120 Hz).
-        v_min, v_max: speed range [m/s]; n_k: reduced frequencies per sweep.
-        refine: refine the slope-1 intersection by root finding in the reference frequency
-            (otherwise linear interpolation between the points, as read off Fig. 13).
-    """
-    if not 0 <= v_min < v_max:
-        raise ParameterError(f"speed range must satisfy 0 <= v_min < v_max (got {v_min}, {v_max})")
-    fr = np.asarray(reference_hz, dtype=float)
-    if fr.ndim != 1 or fr.size < 2 or np.any(~np.isfinite(fr)) or np.any(fr <= 0):
-        raise ParameterError("V–g needs at least 2 finite frequency points > 0 Hz")
-    b = model.half_chord
-    per_point = [_crossings(model, 2 * math.pi * f, _k_grid(2 * math.pi * f, b, v_min, v_max, n_k),
-                            v_min, v_max) for f in fr]
-    cs = np.array([c[0].speed if c else np.nan for c in per_point])
-    cf = np.array([c[0].frequency_hz if c else np.nan for c in per_point])
+def _intersections(model: AeroelasticModel, fr: np.ndarray, per_point: list[list[_Crossing]], refine: bool,
+                   v_min: float, v_max: float) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+    """Slope-1 intersections: ``f_cross - f_ref`` changes sign along a branch -> (found, rejected)."""
     found: list[tuple[float, float]] = []
     rejected: list[tuple[float, float]] = []
     for i in range(fr.size - 1):
@@ -237,6 +218,32 @@ def vg_flutter(model: AeroelasticModel, reference_hz: np.ndarray, v_min: float =
                 found.append(ref)
             else:  # a branch that only touches g = 0 between points, or a branch switch
                 rejected.append((V_lin, f_lin))
+    return found, rejected
+
+
+def vg_flutter(model: AeroelasticModel, reference_hz: np.ndarray, v_min: float = 0.0, v_max: float = 2000.0,
+               n_k: int = 120, refine: bool = True) -> VgResult:
+    """Iterative V–g solution with frequency-dependent stiffness (Fig. 11).
+
+    Args:
+        model: the aeroelastic model.
+        reference_hz: frequency points [Hz] at which ``K(ω)`` is frozen (the paper: 82 points
+            in 40–120 Hz).
+        v_min, v_max: speed range [m/s]; n_k: reduced frequencies per sweep.
+        refine: refine the slope-1 intersection by root finding in the reference frequency
+            (otherwise linear interpolation between the points, as read off Fig. 13).
+    """
+    if not 0 <= v_min < v_max:
+        raise ParameterError(f"speed range must satisfy 0 <= v_min < v_max (got {v_min}, {v_max})")
+    fr = np.asarray(reference_hz, dtype=float)
+    if fr.ndim != 1 or fr.size < 2 or np.any(~np.isfinite(fr)) or np.any(fr <= 0):
+        raise ParameterError("V–g needs at least 2 finite frequency points > 0 Hz")
+    b = model.half_chord
+    per_point = [_crossings(model, 2 * math.pi * f, _k_grid(2 * math.pi * f, b, v_min, v_max, n_k),
+                            v_min, v_max) for f in fr]
+    cs = np.array([c[0].speed if c else np.nan for c in per_point])
+    cf = np.array([c[0].frequency_hz if c else np.nan for c in per_point])
+    found, rejected = _intersections(model, fr, per_point, refine, v_min, v_max)
     found.sort()
     speed = freq = None
     branches = None
