@@ -143,3 +143,18 @@ def test_study_lco_curves_of_figs_15_and_18(system, tmp_path):
     c2 = lco_curve(system)
     assert np.isfinite(c1.speed).sum() > 10 and np.isfinite(c2.speed).sum() > 10
     lco_plot([c1, c2], tmp_path / "lco.png")
+
+
+def test_shared_numerics_mac_and_first_upcrossing_closed_forms():
+    """analysis.numerics: MAC of known shapes; the first upward crossing of cos(x) - 0.5 on a grid."""
+    from flutter_env.analysis.numerics import first_upcrossing, mac, upcrossings
+
+    a = np.array([[1.0, 0.0], [0.0, 1.0]])
+    b = np.array([[2j, 1.0], [0.0, 1.0]])  # column 0 = 2i·a0, column 1 at 45° to both
+    np.testing.assert_allclose(mac(a, b), [[1.0, 0.5], [0.0, 0.5]], atol=1e-15)
+    assert mac(np.zeros((2, 1)), a).tolist() == [[0.0, 0.0]]  # a zero shape correlates with nothing
+    grid = np.linspace(0.0, 10.0, 41)
+    f = lambda x: 0.5 - math.cos(x)  # noqa: E731  upward through zero at π/3, 2π - π/3 is downward
+    assert first_upcrossing(f, grid, xtol=1e-14) == pytest.approx(math.pi / 3, abs=1e-12)
+    assert upcrossings(np.array([np.nan, -1.0, 1.0, -1.0, 0.0])).tolist() == [1, 3]
+    assert first_upcrossing(lambda x: -1.0 - x, grid) is None
