@@ -109,7 +109,7 @@ def fin_actuator_model(system, actuator_stiffness: Callable[[float], complex] | 
     ``actuator_stiffness`` defaults to the exact transfer function of the system's actuator
     in the contact regime (the linear model of ``flutter --method eig``).
     """
-    from flutter_env.analysis.dynamic_stiffness import DEFAULT_J_OUT, ActuatorModel
+    from flutter_env.analysis.actuator_model import DEFAULT_J_OUT, ActuatorModel
 
     fin = system.fin
     if actuator_stiffness is None:
