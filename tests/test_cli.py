@@ -126,6 +126,10 @@ def test_sweep_parallel_json(capsys, tmp_path):
 
 
 def test_evaluate_is_wired_into_the_cli(capsys):
+    from flutter_env.cli import plugin_commands
+
+    assert "evaluate" in plugin_commands(), ("the flutter_env.commands entry point of pyproject.toml is not "
+                                             "installed: run pip install -e .")
     with pytest.raises(SystemExit) as exc:
         main(["evaluate", "--help"])
     assert exc.value.code == 0
