@@ -1,0 +1,87 @@
+"""Global sensitivity (Sobol' indices): estimators against a closed form, the study end to end."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from flutter_env.analysis.sensitivity import (
+    DEFAULT_FACTORS,
+    SensitivityStudy,
+    run_sensitivity,
+    sample_matrices,
+    sobol_estimates,
+    sobol_from_evaluations,
+)
+from flutter_env.analysis.sensitivity_report import write_outputs
+from flutter_env.errors import ParameterError
+from flutter_env.model.friction import TABLE4_RANGES
+from flutter_env.model.parameters import default_params
+from flutter_env.strict_json import dumps
+
+# Ishigami function (a = 7, b = 0.1) on [-π, π]³: closed-form Sobol' indices
+ISHIGAMI_FIRST = (0.3139, 0.4424, 0.0)
+ISHIGAMI_TOTAL = (0.5576, 0.4424, 0.2437)
+
+
+def _ishigami(u: np.ndarray) -> np.ndarray:
+    x = -np.pi + 2 * np.pi * u
+    return np.sin(x[..., 0]) + 7 * np.sin(x[..., 1]) ** 2 + 0.1 * x[..., 2] ** 4 * np.sin(x[..., 0])
+
+
+def test_estimators_recover_the_ishigami_indices_within_their_intervals():
+    a, b, ab = sample_matrices(4096, 3, seed=1)
+    idx = sobol_from_evaluations(_ishigami(a)[None], _ishigami(b)[None], _ishigami(ab)[:, None, :],
+                                 n_resamples=200, confidence_level=0.99, seed=0)
+    assert np.allclose(idx["first"][0], ISHIGAMI_FIRST, atol=0.03)
+    assert np.allclose(idx["total"][0], ISHIGAMI_TOTAL, atol=0.03)
+    assert np.all(idx["total_low"][0] < ISHIGAMI_TOTAL) and np.all(ISHIGAMI_TOTAL < idx["total_high"][0])
+
+
+def test_estimators_are_those_of_scipy():
+    from scipy.stats import sobol_indices
+
+    a, b, ab = sample_matrices(256, 3, seed=2)
+    fa, fb, fab = _ishigami(a)[None], _ishigami(b)[None], _ishigami(ab)[:, None, :]
+    ref = sobol_indices(func={"f_A": fa, "f_B": fb, "f_AB": fab}, n=256)
+    first, total = sobol_estimates(fa, fb, fab)
+    assert np.allclose(first, ref.first_order) and np.allclose(total, ref.total_order)
+
+
+def test_ab_matrices_differ_from_a_in_one_column_only():
+    a, b, ab = sample_matrices(8, 4, seed=0)
+    for i in range(4):
+        assert np.array_equal(np.delete(ab[i], i, axis=1), np.delete(a, i, axis=1))
+        assert np.array_equal(ab[i][:, i], b[:, i])
+
+
+def test_factors_span_table4_log_uniformly():
+    sigma0 = DEFAULT_FACTORS[0]
+    assert (sigma0.low, sigma0.high) == TABLE4_RANGES["sigma0"]
+    assert sigma0.value(np.array([0.0, 0.5, 1.0])) == pytest.approx(
+        [TABLE4_RANGES["sigma0"][0], np.sqrt(np.prod(TABLE4_RANGES["sigma0"])), TABLE4_RANGES["sigma0"][1]])
+
+
+@pytest.mark.parametrize("kw, msg", [({"n": 6}, "--n must be a power of 2"), ({"n": 1}, "--n"),
+                                     ({"reference_speed": -1.0}, "--reference-speed"),
+                                     ({"confidence_level": 1.5}, "--confidence"),
+                                     ({"speeds": ()}, "--speeds")])
+def test_bad_study_settings_are_rejected(kw, msg):
+    with pytest.raises(ParameterError, match=msg):
+        SensitivityStudy(**kw)
+
+
+def test_study_runs_end_to_end_and_is_reproducible(tmp_path):
+    study = SensitivityStudy(n=2, speeds=(700.0, 850.0, 1000.0), reference_speed=850.0, duration=0.4,
+                             window=0.2, n_resamples=20)
+    r1 = run_sensitivity(default_params(), study, jobs=1, progress=False)
+    r2 = run_sensitivity(default_params(), study, jobs=2, progress=False)
+    assert dumps(r1) == dumps(r2)  # same seed, any number of workers: the same result
+    assert r1["n_runs"] == 2 * (len(DEFAULT_FACTORS) + 2)
+    assert set(r1["indices"]) == {"onset_speed_m_s", "lco_amplitude_deg", "friction_power_w"}
+    files = write_outputs(r1, tmp_path)
+    json.loads((tmp_path / "sensitivity.json").read_text(), parse_constant=lambda c: pytest.fail(c))
+    assert "σ1 dominates" in (tmp_path / "report.md").read_text()
+    assert (tmp_path / "indices.png").stat().st_size > 1000 and set(files) == {"json", "report", "plot"}
