@@ -1,0 +1,57 @@
+"""One task list, two executors: results in order and identical whatever runs them."""
+
+from __future__ import annotations
+
+import pytest
+
+from flutter_env.config import resolve_params
+from flutter_env.errors import ParameterError
+from flutter_env.parallel import check_backend, run_releases
+from flutter_env.sim.release import ReleaseCase
+from flutter_env.strict_json import dumps
+
+TIMING = ("wall_time_s", "realtime_factor")
+
+
+def _tasks():
+    p = resolve_params(freeplay_deg=0.2, friction="nominal")
+    return [(p, ReleaseCase(speed=v, duration=0.4)) for v in (1000.0, 700.0, 900.0)]
+
+
+def _numbers(results: list[dict]) -> str:
+    return dumps([{k: v for k, v in r.items() if k not in TIMING} for r in results])
+
+
+def test_local_results_keep_the_task_order_for_any_number_of_workers():
+    one = run_releases(_tasks(), jobs=1, progress=False)
+    two = run_releases(_tasks(), jobs=2, progress=False)
+    assert [r["speed_m_s"] for r in one] == [1000.0, 700.0, 900.0]
+    assert _numbers(one) == _numbers(two)
+
+
+def test_bad_backend_settings_are_one_line_errors():
+    with pytest.raises(ParameterError, match="--backend must be one of local, ray"):
+        check_backend("dask")
+    with pytest.raises(ParameterError, match="--address needs --backend ray"):
+        check_backend("local", "auto")
+    with pytest.raises(ParameterError, match="--jobs"):
+        run_releases(_tasks(), jobs=-1, progress=False)
+
+
+def test_ray_backend_gives_the_local_numbers_bit_for_bit():
+    ray = pytest.importorskip("ray", reason="the ray extra is not installed")
+    try:
+        remote = run_releases(_tasks(), progress=False, backend="ray")
+    finally:
+        ray.shutdown()
+    assert _numbers(remote) == _numbers(run_releases(_tasks(), jobs=1, progress=False))
+
+
+def test_ray_backend_without_ray_says_how_to_install_it():
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        with pytest.raises(ParameterError, match=r"pip install -e '\.\[ray\]'"):
+            check_backend("ray")
+    else:
+        pytest.skip("Ray is installed here")
