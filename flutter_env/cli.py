@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="START:STOP:STEP (inclusive) or a comma list [m/s] (default 700:1000:25)")
     _release_args(p)
     p.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    _backend_args(p)
     p.add_argument("--out", metavar="FILE", help="also write the JSON result to FILE")
     g = p.add_argument_group("parameter studies (paper Section 4.2; adds a 'studies' field)")
     g.add_argument("--delta0-list", metavar="D,D,...",
@@ -125,10 +124,40 @@ def build_parser() -> argparse.ArgumentParser:
                             "flutter-env evaluate --help for its options")
     p.add_argument("rest", nargs=argparse.REMAINDER)
 
+    _sensitivity_parser(sub)
+
     p = sub.add_parser("bench", help="performance benchmark of the integrators")
     p.add_argument("--quick", action="store_true", help="smaller problem sizes (smoke run)")
     p.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
     return ap
+
+
+def _backend_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local worker processes (default) or Ray tasks (the ray extra)")
+    p.add_argument("--address", default=None,
+                   help="Ray cluster to join (auto: this machine's); default: start a local one")
+
+
+def _sensitivity_parser(sub) -> None:
+    p = sub.add_parser("sensitivity", help="Sobol' indices of onset, LCO amplitude and friction power over "
+                                           "Table 4's LuGre ranges, e and δ0")
+    _common(p)
+    p.add_argument("--n", type=int, default=64,
+                   help="base samples, a power of 2: n(d+2) releases (default 64)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the Sobol' points and the bootstrap (default 0)")
+    p.add_argument("--speeds", default="600:1100:25",
+                   help="onset speed grid [m/s], START:STOP:STEP or a comma list (default 600:1100:25)")
+    p.add_argument("--reference-speed", type=float, default=850.0,
+                   help="speed of the LCO amplitude and friction power [m/s] (default 850)")
+    p.add_argument("--duration", type=float, default=1.5, help="simulated time per release [s] (default 1.5)")
+    p.add_argument("--window", type=float, default=0.5, help="classified final window [s] (default 0.5)")
+    p.add_argument("--resamples", type=int, default=999, help="bootstrap resamples (default 999)")
+    p.add_argument("--confidence", type=float, default=0.95, help="interval confidence level (default 0.95)")
+    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    _backend_args(p)
+    p.add_argument("--out", metavar="DIR", help="write sensitivity.json, report.md and indices.png")
 
 
 def _band_args(p: argparse.ArgumentParser) -> None:
@@ -250,41 +279,11 @@ def parse_speeds(text: str) -> np.ndarray:
     return v
 
 
-def _sweep_worker(job):
-    params, case = job
-    from flutter_env.sim.release import run_release
-
-    return run_release(params, case)[0]
-
-
 def onset_speed(points: list[dict]) -> tuple[float | None, float | None]:
     """(first speed with an LCO or divergence, last speed below it without one)."""
     from flutter_env.sim.metrics import onset
 
     return onset([r["speed_m_s"] for r in points], [r["classification"] for r in points])
-
-
-def run_sweep(params, cases, jobs: int = 0, progress: bool = True) -> list[dict]:
-    """Run release cases in parallel worker processes, keeping the input order."""
-    from tqdm import tqdm
-
-    n = jobs if jobs > 0 else (os.cpu_count() or 1)
-    work = [(params, c) for c in cases]
-    bar = tqdm(total=len(work), desc="sweep", unit="run", file=sys.stderr, disable=not progress)
-    out: list[dict] = []
-    try:
-        if n == 1 or len(work) == 1:
-            for w in work:
-                out.append(_sweep_worker(w))
-                bar.update()
-        else:
-            with ProcessPoolExecutor(max_workers=min(n, len(work))) as ex:
-                for r in ex.map(_sweep_worker, work):
-                    out.append(r)
-                    bar.update()
-    finally:
-        bar.close()
-    return out
 
 
 def cmd_sweep(args) -> int:
@@ -294,7 +293,10 @@ def cmd_sweep(args) -> int:
         raise ParameterError(f"--jobs must be >= 0 (got {args.jobs})")
     studies = _study_specs(args, params)
     cases = [_case(args, float(v)) for v in speeds]
-    points = run_sweep(params, cases, args.jobs)
+    from flutter_env.parallel import run_releases
+
+    points = run_releases([(params, c) for c in cases], jobs=args.jobs, desc="sweep", backend=args.backend,
+                          address=args.address)
     onset, last = onset_speed(points)
     data = {"schema": "flutter_env.sweep/1", "onset_speed_m_s": onset, "last_converged_speed_m_s": last,
             "points": points}
@@ -560,6 +562,27 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_sensitivity(args) -> int:
+    from flutter_env.analysis.sensitivity import SensitivityStudy, run_sensitivity
+    from flutter_env.analysis.sensitivity_report import write_outputs
+
+    study = SensitivityStudy(n=args.n, seed=args.seed, speeds=tuple(parse_speeds(args.speeds)),
+                             reference_speed=args.reference_speed, duration=args.duration, window=args.window,
+                             n_resamples=args.resamples, confidence_level=args.confidence)
+    data = run_sensitivity(_params(args), study, jobs=args.jobs, backend=args.backend, address=args.address)
+    if args.out:
+        data["files"] = write_outputs(data, Path(args.out))
+    lines = [f"{data['n_runs']} releases; total indices S_Ti (first-order S_i):"]
+    for out, ix in data["indices"].items():
+        lines.append(f"  {out}: " + ", ".join(f"{k} {_num(v['total'], '.3f')} ({_num(v['first'], '.3f')})"
+                                              for k, v in ix.items()))
+    c = data["claims"]
+    lines.append(f"sigma1 dominates the onset: {c['sigma1_dominates']['holds']}; "
+                 f"Fs, Vs weak: {c['Fs_Vs_weak']['holds']}")
+    _emit(args, data, lines)
+    return 0
+
+
 def cmd_bench(args) -> int:
     try:
         from flutter_env.bench import run_bench
@@ -574,7 +597,8 @@ def cmd_bench(args) -> int:
 
 
 COMMANDS = {"config": cmd_config, "simulate": cmd_simulate, "sweep": cmd_sweep, "flutter": cmd_flutter,
-            "stiffness": cmd_stiffness, "bench": cmd_bench, "reproduce": cmd_reproduce}
+            "stiffness": cmd_stiffness, "bench": cmd_bench, "reproduce": cmd_reproduce,
+            "sensitivity": cmd_sensitivity}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -85,3 +85,16 @@ def test_study_runs_end_to_end_and_is_reproducible(tmp_path):
     json.loads((tmp_path / "sensitivity.json").read_text(), parse_constant=lambda c: pytest.fail(c))
     assert "σ1 dominates" in (tmp_path / "report.md").read_text()
     assert (tmp_path / "indices.png").stat().st_size > 1000 and set(files) == {"json", "report", "plot"}
+
+
+def test_sensitivity_command_writes_its_files_and_standard_json(capsys, tmp_path):
+    from flutter_env.cli import main
+
+    argv = ["sensitivity", "--n", "2", "--speeds", "700,900", "--duration", "0.4", "--window", "0.2",
+            "--resamples", "20", "--jobs", "1", "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(c))
+    assert data["schema"] == "flutter_env.sensitivity/1" and data["n_runs"] == 20
+    assert sorted(data["files"]) == ["json", "plot", "report"]
+    assert main(["sensitivity", "--n", "3"]) == 2
+    assert "--n must be a power of 2" in capsys.readouterr().err

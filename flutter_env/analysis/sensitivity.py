@@ -175,7 +175,7 @@ def _variant(k: int, row: np.ndarray, factors: Sequence[Factor]):
 
 
 def evaluate_samples(base: SystemParams, study: SensitivityStudy, points: np.ndarray, *, jobs: int = 0,
-                     progress: bool = True) -> np.ndarray:
+                     progress: bool = True, backend: str = "local", address: str | None = None) -> np.ndarray:
     """The three outputs (3, m) at ``m`` factor points ``points`` (m, d) in physical units."""
     from flutter_env.analysis.studies import run_study
     from flutter_env.parallel import run_releases
@@ -188,19 +188,20 @@ def evaluate_samples(base: SystemParams, study: SensitivityStudy, points: np.nda
              for ln in lines]
     tasks = [(v.params(base), ReleaseCase(speed=study.reference_speed, duration=study.duration,
                                           delta0_deg=v.delta0_deg, window=study.window)) for v in variants]
-    runs = run_releases(tasks, jobs=jobs, progress=progress, desc="sensitivity: reference speed")
+    runs = run_releases(tasks, jobs=jobs, progress=progress, desc="sensitivity: reference speed",
+                        backend=backend, address=address)
     return np.array([onset, [r["amplitude_deg"] for r in runs], [r["mean_friction_power_w"] for r in runs]],
                     dtype=float)
 
 
-def run_sensitivity(base: SystemParams, study: SensitivityStudy, *, jobs: int = 0,
-                    progress: bool = True) -> dict:
+def run_sensitivity(base: SystemParams, study: SensitivityStudy, *, jobs: int = 0, progress: bool = True,
+                    backend: str = "local", address: str | None = None) -> dict:
     """Sample, run n(d+2) releases and their speed grids, estimate the indices (JSON-ready)."""
     d = len(study.factors)
     a, b, ab = sample_matrices(study.n, d, study.seed)
     unit = np.concatenate([a, b, ab.reshape(-1, d)])
     phys = np.column_stack([f.value(unit[:, i]) for i, f in enumerate(study.factors)])
-    out = evaluate_samples(base, study, phys, jobs=jobs, progress=progress)
+    out = evaluate_samples(base, study, phys, jobs=jobs, progress=progress, backend=backend, address=address)
     if not np.all(np.isfinite(out)):
         raise ParameterError("a sample gave a non-finite output; narrow the factor ranges")
     n = study.n
