@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -22,6 +23,14 @@ from flutter_env import __version__
 from flutter_env.errors import ParameterError
 
 EXIT_BAD_INPUT = 2
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a command killed by a closed pipe
+
+#: Bounds on work that cannot be useful beyond them (each error message names the bound).
+MAX_SPEED = 3000.0  # m/s: piston theory, and the env's speed range (flutter_env.envs.randomization)
+MAX_DURATION = 100.0  # s of simulated time per release: ~25 MB of trajectory at 1 kHz
+MAX_SPEED_POINTS = 10_000  # speeds of a sweep or of the p-k grid
+MAX_H1_TIME = 1000.0  # s: h1 sweep period times averages
+MAX_CYCLES = 10_000  # stepped-sine cycles per frequency
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -154,6 +163,14 @@ def _integrator(name: str) -> str:
     return name
 
 
+def _check_out(path: str | None, folder: bool = False) -> None:
+    """Refuse an output path that cannot be written before the work starts."""
+    if path:
+        from flutter_env.io import check_writable
+
+        check_writable(path, folder=folder)
+
+
 def _emit(args, data: dict, lines: list[str]) -> None:
     if args.json:
         json.dump(data, sys.stdout, indent=2, default=float)
@@ -192,7 +209,11 @@ def cmd_config(args) -> int:
 
 
 def _case(args, speed: float):
+    from flutter_env.errors import check_range
     from flutter_env.sim.release import ReleaseCase
+
+    check_range("--speed", speed, 0.0, MAX_SPEED)
+    check_range("--duration", args.duration, 0.0, MAX_DURATION, lo_open=True)
 
     return ReleaseCase(speed=speed, duration=args.duration, delta0_deg=args.delta0_deg,
                        integrator=_integrator(args.integrator), delta_limit_deg=args.delta_limit_deg)
@@ -216,6 +237,7 @@ def cmd_simulate(args) -> int:
 
     params = _params(args)
     case = _case(args, args.speed)
+    _check_out(args.out, folder=True)
     system = FinActuatorSystem(params)
     result, tr = run_release(params, case, system)
     if args.out:
@@ -231,16 +253,19 @@ def parse_speeds(text: str) -> np.ndarray:
     try:
         if ":" in text:
             a, b, c = (float(x) for x in text.split(":"))
-            if c <= 0 or b < a:
+            if not (c > 0 and b >= a and math.isfinite(a) and math.isfinite(b)):
                 raise ValueError
-            v = np.arange(a, b + 0.5 * c, c)
+            n = (b - a) / c + 1
+            v = np.arange(a, b + 0.5 * c, c) if n <= MAX_SPEED_POINTS else np.zeros(MAX_SPEED_POINTS + 1)
         else:
             v = np.array([float(x) for x in text.split(",") if x.strip()])
     except ValueError:
         raise ParameterError(f"--speeds must be START:STOP:STEP with STEP > 0 and STOP >= START, "
                              f"or a comma list (got {text!r})") from None
-    if v.size == 0 or np.any(v < 0) or not np.all(np.isfinite(v)):
-        raise ParameterError(f"--speeds must be finite speeds >= 0 m/s (got {text!r})")
+    if v.size == 0 or v.size > MAX_SPEED_POINTS or np.any(v < 0) or np.any(v > MAX_SPEED) \
+            or not np.all(np.isfinite(v)):
+        raise ParameterError(f"--speeds must be 1 to {MAX_SPEED_POINTS} speeds in [0, {MAX_SPEED:g}] m/s "
+                             f"(got {text!r})")
     return v
 
 
@@ -291,6 +316,7 @@ def cmd_sweep(args) -> int:
         raise ParameterError(f"--jobs must be >= 0 (got {args.jobs})")
     studies = _study_specs(args, params)
     cases = [_case(args, float(v)) for v in speeds]
+    _check_out(args.out)
     points = run_sweep(params, cases, args.jobs)
     onset, last = onset_speed(points)
     data = {"schema": "flutter_env.sweep/1", "onset_speed_m_s": onset, "last_converged_speed_m_s": last,
@@ -395,10 +421,14 @@ def _run_studies(args, params, speeds, specs) -> list[dict]:
 
 def cmd_flutter(args) -> int:
     from flutter_env.analysis.flutter_eig import flutter_eig, linear_params, max_growth
+    from flutter_env.errors import check_range
     from flutter_env.model.assembly import FinActuatorSystem
 
     params = linear_params(_params(args))
     system = FinActuatorSystem(params)
+    _check_out(args.plot)
+    check_range("--v-min", args.v_min, 0.0, MAX_SPEED)
+    check_range("--v-max", args.v_max, 0.0, MAX_SPEED)
     if not 0 <= args.v_min < args.v_max:
         raise ParameterError(f"--v-min and --v-max must satisfy 0 <= v-min < v-max "
                              f"(got {args.v_min:g}, {args.v_max:g})")
@@ -421,8 +451,8 @@ def cmd_flutter(args) -> int:
             grid = frequency_grid(args.f_min, args.f_max, args.n_freq)
             res = vg_flutter(model, grid, args.v_min, args.v_max)
         else:
-            if args.n_speeds < 3:
-                raise ParameterError(f"--n-speeds must be >= 3 (got {args.n_speeds})")
+            if not 3 <= args.n_speeds <= MAX_SPEED_POINTS:
+                raise ParameterError(f"--n-speeds must be in [3, {MAX_SPEED_POINTS}] (got {args.n_speeds})")
             res = pk_flutter(model, args.v_min, args.v_max, n_v=args.n_speeds)
         speed, freq = res.speed, res.frequency_hz
         data = {"schema": "flutter_env.flutter/1", **res.to_dict(),
@@ -477,6 +507,7 @@ def cmd_stiffness(args) -> int:
 
     params = _params(args)
     freqs = frequency_grid(args.f_min, args.f_max, args.n_freq)
+    _check_out(args.plot)
     j_out = DEFAULT_J_OUT if args.j_out is None else check_positive("--j-out", args.j_out)
     amp = check_positive("--amplitude", args.amplitude)
     d0 = math.radians(check_finite("--delta0-deg", args.delta0_deg))
@@ -487,10 +518,14 @@ def cmd_stiffness(args) -> int:
     if args.method == "h1":
         if args.n_avg < 1:
             raise ParameterError(f"--n-avg must be >= 1 (got {args.n_avg})")
-        kw.update(period=check_positive("--period", args.period), n_avg=args.n_avg)
+        period = check_positive("--period", args.period)
+        if period * args.n_avg > MAX_H1_TIME:
+            raise ParameterError(f"--period times --n-avg must be <= {MAX_H1_TIME:g} s of simulated sweep "
+                                 f"(got {period * args.n_avg:g})")
+        kw.update(period=period, n_avg=args.n_avg)
     if args.method == "stepped-sine":
-        if args.cycles < 1:
-            raise ParameterError(f"--cycles must be >= 1 (got {args.cycles})")
+        if not 1 <= args.cycles <= MAX_CYCLES:
+            raise ParameterError(f"--cycles must be in [1, {MAX_CYCLES}] (got {args.cycles})")
         kw["n_cycles"] = args.cycles
     res = dynamic_stiffness(model, args.method, freqs, amp, d0, **kw)
     from dataclasses import replace as _replace
@@ -537,6 +572,7 @@ def cmd_reproduce(args) -> int:
     if args.jobs < 0:
         raise ParameterError(f"--jobs must be >= 0 (got {args.jobs})")
     base = resolve_params(args.config, args.sets)
+    _check_out(args.out, folder=True)
     t0 = time.perf_counter()
     res = reproduce(args.out, quick=args.quick, base=base, jobs=args.jobs)
     wall = time.perf_counter() - t0
@@ -573,18 +609,59 @@ COMMANDS = {"config": cmd_config, "simulate": cmd_simulate, "sweep": cmd_sweep, 
             "stiffness": cmd_stiffness, "bench": cmd_bench, "reproduce": cmd_reproduce}
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["evaluate"]:
-        from agents.evaluate import main as evaluate_main
+_NUMBER_LIKE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
-        return evaluate_main(argv[1:])
-    args = build_parser().parse_args(argv)
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """``--flag -1e308`` -> ``--flag=-1e308``: argparse takes a value such as ``-1e308`` or
+    ``-5,700`` for an unknown option ("expected one argument"); the ``=`` form is unambiguous."""
+    out: list[str] = []
+    for tok in argv:
+        prev = out[-1] if out else ""
+        if _NUMBER_LIKE.match(tok) and prev.startswith("--") and "=" not in prev and prev != "--":
+            out[-1] = f"{prev}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
+def _error(exc: BaseException) -> int:
+    print(f"flutter-env: error: {exc}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _run_command(args) -> int:
+    """The subcommand, every failure of the user's input turned into one line and exit 2."""
+    from flutter_env.io import output_error
+
     try:
-        return COMMANDS[args.command](args)
+        rc = COMMANDS[args.command](args)
+        sys.stdout.flush()
+        return rc
     except ParameterError as exc:
-        print(f"flutter-env: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _error(exc)
+    except BrokenPipeError:
+        raise
+    except OSError as exc:  # a file the command reads or writes (output folders, --plot, ...)
+        return _error(output_error(exc.filename or "?", exc) if exc.filename else exc)
+    except MemoryError:
+        return _error("out of memory (reduce --duration, the number of speeds or frequencies)")
+    except (ValueError, ArithmeticError) as exc:  # overflow of an extreme parameter value
+        return _error(f"the computation failed ({exc}); are the parameter values physical?")
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = join_negative_values(sys.argv[1:] if argv is None else list(argv))
+    try:
+        if argv[:1] == ["evaluate"]:
+            from agents.evaluate import main as evaluate_main
+
+            return evaluate_main(argv[1:])
+        return _run_command(build_parser().parse_args(argv))
+    except BrokenPipeError:  # `flutter-env ... | head`: the reader left; say nothing more
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

@@ -76,35 +76,78 @@ def set_parameter(params: SystemParams, path: str, value: Any) -> SystemParams:
     return replace_path(params, path, _coerce(path, value, types[path]))
 
 
+#: More leaves than any parameter file can hold: a YAML alias bomb is refused, not expanded.
+MAX_CONFIG_ENTRIES = 10_000
+
+
+def flatten_mapping(data: dict, source: str = "config") -> list[tuple[str, Any]]:
+    """``[(dotted path, value)]`` of a nested mapping; recursive anchors and alias bombs refused."""
+    out: list[tuple[str, Any]] = []
+
+    def walk(d: dict, prefix: str, parents: tuple[int, ...]) -> None:
+        for k, v in d.items():
+            if isinstance(v, dict):
+                if id(v) in parents:
+                    raise ParameterError(f"{source} has a recursive YAML anchor at '{prefix}{k}'")
+                walk(v, f"{prefix}{k}.", (*parents, id(v)))
+            else:
+                out.append((f"{prefix}{k}", v))
+                if len(out) > MAX_CONFIG_ENTRIES:
+                    raise ParameterError(f"{source} has more than {MAX_CONFIG_ENTRIES} entries")
+
+    walk(data, "", (id(data),))
+    return out
+
+
 def apply_mapping(params: SystemParams, data: dict, source: str = "config") -> SystemParams:
     """Apply a nested mapping of overrides (the YAML file format)."""
     if not isinstance(data, dict):
         raise ParameterError(f"{source} must be a mapping of parameter groups (got {type(data).__name__})")
-
-    def flatten(d: dict, prefix: str = ""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                yield from flatten(v, f"{prefix}{k}.")
-            else:
-                yield f"{prefix}{k}", v
-
-    for path, value in flatten(data):
+    for path, value in flatten_mapping(data, source):
         params = set_parameter(params, path, value)
     return params
 
 
-def load_config_file(path: str | Path) -> dict:
-    """Read a YAML config file; a missing or malformed file raises ParameterError."""
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"--config file '{path}' does not exist")
+def yaml_value(text: str, what: str) -> Any:
+    """A ``--set`` value read as YAML (numbers, booleans, lists); text that is not YAML stays text.
+
+    Only plain data is built (``yaml.safe_load``: a ``!!python/...`` tag is never run) and a
+    number longer than Python converts (4300 digits) is refused with a one-line error.
+    """
     try:
-        with open(p) as fh:
-            data = yaml.safe_load(fh)
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    except (ValueError, RecursionError):
+        raise ParameterError(f"{what} value is not a usable number or YAML value "
+                             f"({text[:40]!r}...)") from None
+
+
+def read_yaml_file(path: str | Path, what: str) -> Any:
+    """Parse a YAML file safely; every problem (missing, folder, not UTF-8, syntax) one line."""
+    p = Path(path)
+    if p.is_dir():
+        raise ParameterError(f"{what} '{path}' is a folder, not a YAML file")
+    if not p.is_file():
+        raise ParameterError(f"{what} '{path}' does not exist")
+    try:
+        text = p.read_bytes().decode("utf-8")
+        return yaml.safe_load(text)
+    except OSError as exc:
+        raise ParameterError(f"{what} '{path}' cannot be read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{what} '{path}' is not UTF-8 text (byte {exc.start})") from None
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = f" at line {line + 1}" if line is not None else ""
-        raise ParameterError(f"--config file '{path}' is not valid YAML{where}") from None
+        raise ParameterError(f"{what} '{path}' is not valid YAML{where}") from None
+    except (ValueError, RecursionError) as exc:
+        raise ParameterError(f"{what} '{path}' holds an unusable value ({str(exc)[:60]})") from None
+
+
+def load_config_file(path: str | Path) -> dict:
+    """Read a YAML config file; a missing or malformed file raises ParameterError."""
+    data = read_yaml_file(path, "--config file")
     return data if data is not None else {}
 
 
@@ -140,7 +183,7 @@ def resolve_params(config: str | Path | None = None, sets: Iterable[str] = (), s
         params = apply_mapping(params, load_config_file(config), f"--config file '{config}'")
     for item in sets:
         path, value = parse_assignment(item, "--set")
-        params = set_parameter(params, path, yaml.safe_load(value) if value.lower() not in (
+        params = set_parameter(params, path, yaml_value(value, f"--set {path}") if value.lower() not in (
             "true", "false") else value)
     scale_map: dict[str, float] = {}
     for item in scales:

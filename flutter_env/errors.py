@@ -51,3 +51,7 @@ def check_range(name: str, value: float, lo: float, hi: float, *, lo_open: bool 
         rb = ")" if hi_open else "]"
         raise ParameterError(f"{name} must be in {lb}{lo:g}, {hi:g}{rb} (got {v:g})")
     return v
+
+
+class OutputError(ParameterError):
+    """A result file cannot be written (read-only folder, disk full, not a regular file, ...)."""
