@@ -20,6 +20,8 @@ from flutter_env.errors import ParameterError, check_nonnegative, check_positive
 from flutter_env.model._fields import param, param_factory
 
 ACTION_MODES = ("voltage", "command")
+#: Longest episode [s]: 60 000 control steps (each env keeps its command profile in memory).
+MAX_EPISODE_S = 60.0
 
 
 @dataclass(frozen=True)
@@ -43,7 +45,7 @@ class FinFlutterConfig:
                                "raising")
     control_dt: float = param(1e-3, "s", "control (policy) step")
     substep: float = param(2.5e-4, "s", "physics substep of the fast integrator")
-    episode_duration: float = param(1.0, "s", "episode length before truncation")
+    episode_duration: float = param(1.0, "s", "episode length before truncation, at most 60 s")
     delta_limit_deg: float = param(10.0, "deg", "|fin angle| beyond which the episode terminates")
     frame_stack: int = param(1, "-", "number of stacked observation frames")
     full_state_obs: bool = param(False, "-", "append the full normalised model state (research)")
@@ -74,7 +76,7 @@ class FinFlutterConfig:
         if abs(m * self.substep - self.control_dt) > 1e-9 * self.control_dt:
             raise ParameterError(f"control_dt ({self.control_dt:g}) must be a whole multiple of substep "
                                  f"({self.substep:g})")
-        check_positive("episode_duration", self.episode_duration)
+        check_range("episode_duration", self.episode_duration, 0.0, MAX_EPISODE_S, lo_open=True)
         check_range("delta_limit_deg", self.delta_limit_deg, 0.5, 45.0)
         if not isinstance(self.frame_stack, int) or not 1 <= self.frame_stack <= 64:
             raise ParameterError(f"frame_stack must be an integer in [1, 64] (got {self.frame_stack!r})")

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flutter_env.envs.config import FinFlutterConfig
+from flutter_env.envs.rewards import reference_angle
 from flutter_env.envs.scenario import Scenario
 from flutter_env.model.assembly import FinActuatorSystem
 
@@ -50,7 +51,7 @@ class ScenarioArrays:
         self.enabled[i] = bool(f["enabled"])
         for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "Vs"):
             getattr(self, k)[i] = f[k]
-        self.ref_angle[i] = sc.freeplay if sc.freeplay > 0 else math.radians(cfg.reward.reference_angle_deg)
+        self.ref_angle[i] = reference_angle(sc.freeplay, cfg.reward)
         self.guidance[i] = sc.guidance != "hold"
         self.command[i] = sc.command
 

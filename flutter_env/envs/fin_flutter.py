@@ -17,6 +17,7 @@ from gymnasium import spaces
 from flutter_env.config import set_parameter
 from flutter_env.envs import core
 from flutter_env.envs.config import FinFlutterConfig, make_config
+from flutter_env.envs.randomization import check_draws, parse_spec
 from flutter_env.envs.scenario import Scenario, draw_scenario
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import FinActuatorSystem
@@ -27,11 +28,32 @@ OBS_NAMES = ("sensor_angle", "sensor_rate", "fin_angle", "fin_rate", "current", 
 
 
 def build_system(cfg: FinFlutterConfig) -> FinActuatorSystem:
-    """The model with the config's ``params`` overrides (scenario values are set per episode)."""
+    """The model with the config's ``params`` overrides (scenario values are set per episode).
+
+    Also checks, at make rather than at a random reset, that every scenario the config's
+    randomisation can draw is valid (:func:`~flutter_env.envs.randomization.check_draws`).
+    """
     p = default_params()
     for path, value in cfg.params.items():
         p = set_parameter(p, path, value)
+    check_draws(parse_spec(cfg.randomize), cfg.friction, p.friction, cfg.delta_limit_deg)
     return FinActuatorSystem(p)
+
+
+def action_batch(actions, n: int) -> np.ndarray:
+    """``n`` normalised actions as an ``(n, 1)`` float array; ValueError for any other shape or type.
+
+    ``(n, 1)`` and ``(n,)`` are accepted; a scalar or array of another shape (e.g. ``(2, 2)`` for
+    4 environments) is refused rather than reshaped.
+    """
+    try:
+        arr = np.asarray(actions, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"actions must be numbers of shape ({n}, 1) "
+                         f"(got {type(actions).__name__})") from None
+    if arr.shape not in ((n, 1), (n,)):
+        raise ValueError(f"actions must have shape ({n}, 1) (got {arr.shape})")
+    return arr.reshape(n, 1)
 
 
 def observation_space(cfg: FinFlutterConfig, system: FinActuatorSystem) -> spaces.Box:
@@ -91,10 +113,10 @@ class FinFlutterEnv(gym.Env):
 
     ## Rewards
     ``-(w_lco·((δ-δ_cmd)/δ_ref)² + w_friction·P_f/P_ref + w_effort·a² +
-    w_tracking·((y_s-δ_cmd)/δ_ref)²)`` per step (δ_ref = e, or ``reference_angle_deg``
-    when e = 0; P_f the power dissipated in the friction sheet, trapezoidal mean over
-    the step), and ``-divergence_penalty`` on divergence. Each term is in
-    ``info["reward_terms"]``.
+    w_tracking·((y_s-δ_cmd)/δ_ref)²)`` per step (δ_ref = max(e, ``reference_angle_min_deg``),
+    or ``reference_angle_deg`` when e = 0, see :mod:`flutter_env.envs.rewards`; P_f the power
+    dissipated in the friction sheet, trapezoidal mean over the step), and
+    ``-divergence_penalty`` on divergence. Each term is in ``info["reward_terms"]``.
 
     ## Starting State
     Actuator at rest at zero, fin deflected by ``delta0``, bristles relaxed; scenario
@@ -188,7 +210,11 @@ class FinFlutterEnv(gym.Env):
     def step(self, action):
         if self.scenario is None or self._done:
             raise RuntimeError("call reset() before step() (and after an episode ended)")
-        arr = np.asarray(action, dtype=np.float64).reshape(-1)
+        try:
+            arr = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be a number or an array of shape (1,) "
+                             f"(got {type(action).__name__})") from None
         if arr.shape != (1,):
             raise ValueError(f"action must have shape (1,) (got {np.shape(action)})")
         a, clipped = action_value(float(arr[0]), self.cfg.clip_actions)

@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flutter_env.envs.designs import friction_design
 from flutter_env.errors import ParameterError
-from flutter_env.model.friction import LUGRE_NAMES
+from flutter_env.model.friction import LUGRE_NAMES, TABLE4_RANGES, LuGreParams
 
 NUMERIC = ("speed", "delta0_deg", "freeplay_deg", "sensor_noise_deg", *LUGRE_NAMES)
 GUIDANCE = ("hold", "steps", "sines")
@@ -46,6 +47,12 @@ class Distribution:
     high: float = 0.0
     values: tuple = ()
 
+    def bounds(self) -> tuple[float, float]:
+        """Smallest and largest value a draw can take (numeric parameters)."""
+        if self.kind in ("uniform", "loguniform"):
+            return self.low, self.high
+        return min(self.values), max(self.values)
+
     def sample(self, rng: np.random.Generator):
         if self.kind == "uniform":
             return float(rng.uniform(self.low, self.high))
@@ -56,18 +63,21 @@ class Distribution:
         return self.values[0]
 
 
-def _check_value(name: str, v):
+def check_value(name: str, v, what: str = "randomize"):
+    """``v`` as a valid value of parameter ``name`` (:data:`LIMITS`), or a one-line error."""
     if name == "guidance":
         if v not in GUIDANCE:
-            raise ParameterError(f"randomize.guidance values must be among {GUIDANCE} (got {v!r})")
+            raise ParameterError(f"{what}.guidance values must be among {GUIDANCE} (got {v!r})")
         return v
     try:
+        if isinstance(v, bool):
+            raise TypeError
         f = float(v)
-    except (TypeError, ValueError):
-        raise ParameterError(f"randomize.{name} values must be numbers (got {v!r})") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(f"{what}.{name} values must be numbers (got {v!r})") from None
     lo, hi = LIMITS[name]
     if not (math.isfinite(f) and lo <= f <= hi):
-        raise ParameterError(f"randomize.{name} must lie in [{lo:g}, {hi:g}] (got {v!r})")
+        raise ParameterError(f"{what}.{name} must lie in [{lo:g}, {hi:g}] (got {v!r})")
     return f
 
 
@@ -83,7 +93,7 @@ def parse_spec(spec: dict | None) -> dict[str, Distribution]:
         if kind in ("uniform", "loguniform"):
             if name == "guidance":
                 raise ParameterError("randomize.guidance must use dist: choice or fixed")
-            lo, hi = _check_value(name, d.get("low")), _check_value(name, d.get("high"))
+            lo, hi = check_value(name, d.get("low")), check_value(name, d.get("high"))
             if not lo <= hi or (kind == "loguniform" and lo <= 0):
                 raise ParameterError(f"randomize.{name} needs low <= high (and low > 0 for loguniform)")
             out[name] = Distribution(name, kind, lo, hi)
@@ -91,10 +101,36 @@ def parse_spec(spec: dict | None) -> dict[str, Distribution]:
             vals = d.get("values")
             if not isinstance(vals, (list, tuple)) or not vals:
                 raise ParameterError(f"randomize.{name}.values must be a non-empty list")
-            out[name] = Distribution(name, kind, values=tuple(_check_value(name, v) for v in vals))
+            out[name] = Distribution(name, kind, values=tuple(check_value(name, v) for v in vals))
         else:
-            out[name] = Distribution(name, kind, values=(_check_value(name, d.get("value")),))
+            out[name] = Distribution(name, kind, values=(check_value(name, d.get("value")),))
     return out
+
+
+def check_draws(spec: dict[str, Distribution], design, base_friction: LuGreParams,
+                delta_limit_deg: float) -> None:
+    """Raise now (at make) if any draw of ``spec`` could give an invalid scenario at a reset.
+
+    Every LuGre factor range times the friction ``design``'s value must stay inside Table 4's
+    range, and every release angle inside the divergence limit.
+    """
+    fr = friction_design(design, base_friction)
+    if fr.enabled:
+        for k in LUGRE_NAMES:
+            f_lo, f_hi = spec[k].bounds() if k in spec else (1.0, 1.0)
+            v_lo, v_hi = getattr(fr, k) * f_lo, getattr(fr, k) * f_hi
+            lo, hi = TABLE4_RANGES[k]
+            if v_lo < lo * (1 - 1e-9) or v_hi > hi * (1 + 1e-9):
+                name = design if isinstance(design, str) else "custom"
+                raise ParameterError(
+                    f"randomize.{k}: friction design '{name}' ({k} = {getattr(fr, k):g}) times factors in "
+                    f"[{f_lo:g}, {f_hi:g}] gives [{v_lo:g}, {v_hi:g}], outside Table 4's range "
+                    f"[{lo:g}, {hi:g}]; narrow the factor range or choose another design")
+    if "delta0_deg" in spec:
+        lo, hi = spec["delta0_deg"].bounds()
+        if max(abs(lo), abs(hi)) >= delta_limit_deg:
+            raise ParameterError(f"randomize.delta0_deg must stay inside (-{delta_limit_deg:g}, "
+                                 f"{delta_limit_deg:g}) deg, the divergence limit (got [{lo:g}, {hi:g}])")
 
 
 def sample(spec: dict[str, Distribution], rng: np.random.Generator) -> dict:

@@ -14,7 +14,7 @@ import numpy as np
 from flutter_env.envs.config import FinFlutterConfig
 from flutter_env.envs.designs import friction_design
 from flutter_env.envs.guidance import command_profile
-from flutter_env.envs.randomization import parse_spec, sample
+from flutter_env.envs.randomization import NAMES, check_value, parse_spec, sample
 from flutter_env.errors import ParameterError
 from flutter_env.model.friction import LUGRE_NAMES, TABLE4_RANGES, LuGreParams
 
@@ -41,14 +41,23 @@ class Scenario:
                 **{k: self.friction[k] for k in LUGRE_NAMES}}
 
 
+def check_options(options) -> dict:
+    """Validated ``reset(options=...)``: None or a mapping of :data:`PINNABLE` names to valid values."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ParameterError(f"reset options must be a mapping or None (got {type(options).__name__})")
+    unknown = set(options) - set(PINNABLE)
+    if unknown:
+        raise ParameterError(f"reset options must be among {PINNABLE} (got {sorted(unknown)})")
+    return {k: (check_value(k, v, "reset option") if k in NAMES else v) for k, v in options.items()}
+
+
 def draw_scenario(cfg: FinFlutterConfig, rng: np.random.Generator, base_friction: LuGreParams,
                   options: dict | None = None) -> Scenario:
     """Draw a scenario: config values, randomised by ``cfg.randomize``, pinned by ``options``."""
     drawn = sample(parse_spec(cfg.randomize), rng)
-    opts = dict(options or {})
-    unknown = set(opts) - set(PINNABLE)
-    if unknown:
-        raise ParameterError(f"reset options must be among {PINNABLE} (got {sorted(unknown)})")
+    opts = check_options(options)
     vals = {"speed": cfg.speed, "delta0_deg": cfg.delta0_deg, "freeplay_deg": cfg.freeplay_deg,
             "sensor_noise_deg": cfg.sensor_noise_deg, "guidance": cfg.guidance}
     factors = {}

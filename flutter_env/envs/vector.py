@@ -25,7 +25,13 @@ from gymnasium.vector.utils import batch_space
 
 from flutter_env.envs import core
 from flutter_env.envs.config import FinFlutterConfig, make_config
-from flutter_env.envs.fin_flutter import action_value, build_system, observation_space, termination_reason
+from flutter_env.envs.fin_flutter import (
+    action_batch,
+    action_value,
+    build_system,
+    observation_space,
+    termination_reason,
+)
 from flutter_env.envs.scenario import draw_scenario
 from flutter_env.errors import ParameterError
 
@@ -137,9 +143,7 @@ class FinFlutterVectorEnv(VectorEnv):
     def _advance(self, actions: np.ndarray):
         """One control step of every env, without autoreset: (obs, reward, term, trunc, info)."""
         cfg, a_arr, N = self.cfg, self._arr, self.num_envs
-        acts = np.asarray(actions, dtype=np.float64).reshape(N, -1)
-        if acts.shape != (N, 1):
-            raise ValueError(f"actions must have shape ({N}, 1) (got {np.shape(actions)})")
+        acts = action_batch(actions, N)
         act = acts[:, 0]
         bad = ~np.isfinite(act) | (act < -1.0) | (act > 1.0)
         if bad.any():
