@@ -361,10 +361,15 @@ class SB3Policy(Controller):
     """A trained Stable-Baselines3 policy, deterministic, with its VecNormalize statistics.
 
     Args:
-        model: an SB3 algorithm (PPO, SAC, TD3, ...) or a path to its ``.zip``.
-        vecnormalize: a ``VecNormalize`` (or the path of its pickle), or None.
+        model: an SB3 algorithm or policy (anything with ``predict``), or the path of a
+            model zip (loaded without unpickling when ``config`` is given, see
+            :mod:`agents.runfiles`).
+        vecnormalize: an object with ``normalize_obs``, the path of its statistics
+            (``.npz``; a ``.pkl`` only with ``allow_pickle``), or None.
         design: friction design it was trained with.
         env_overrides: observation/action settings it was trained with.
+        config: the run's config (for loading ``model`` from a path without pickles).
+        allow_pickle: allow unpickling the files (runs code from them: trusted files only).
     """
 
     def __init__(
@@ -375,16 +380,19 @@ class SB3Policy(Controller):
         env_overrides: dict | None = None,
         name: str = "rl",
         algo: str | None = None,
+        config: dict | None = None,
+        allow_pickle: bool = False,
     ):
         if isinstance(model, (str, Path)):
-            model = load_sb3_model(model, algo)
+            model = load_sb3_model(model, algo, config=config, allow_pickle=allow_pickle)
         if isinstance(vecnormalize, (str, Path)):
-            vecnormalize = load_vecnormalize_stats(vecnormalize)
+            vecnormalize = load_vecnormalize_stats(vecnormalize, allow_pickle=allow_pickle)
         self.model = model
         self.vecnormalize = vecnormalize
         self.design = design
         self.env_overrides = {k: v for k, v in (env_overrides or {}).items() if k in CONTROLLER_FIELDS}
         self.name = name
+        self.algo = algo.upper() if algo else type(model).__name__
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float32)
@@ -394,22 +402,31 @@ class SB3Policy(Controller):
         return np.clip(np.asarray(a, dtype=np.float64).reshape(o.shape[0], -1), -1.0, 1.0)
 
     def describe(self) -> dict[str, Any]:
-        return {**super().describe(), "algo": type(self.model).__name__}
+        return {**super().describe(), "algo": self.algo}
 
 
-def load_sb3_model(path: str | Path, algo: str | None = None):
-    """Load an SB3 model zip; ``algo`` (ppo|sac|td3|a2c|ddpg) or guessed from the file."""
-    import stable_baselines3 as sb3
+def load_sb3_model(path: str | Path, algo: str | None = None, config: dict | None = None,
+                   allow_pickle: bool = False):
+    """Load an SB3 model zip.
 
-    algos = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C, "ddpg": sb3.DDPG}
-    if algo is not None:
-        return algos[algo.lower()].load(str(path), device="cpu")
-    for cls in algos.values():
+    With the run's ``config`` nothing is unpickled (every pickled entry is rebuilt from the
+    config, :func:`agents.runfiles.load_sb3_zip`). Without it the zip's pickles must be run
+    to rebuild the model: only with ``allow_pickle=True`` (trusted files), ``algo``
+    (ppo|sac|td3|a2c|ddpg) or guessed from the file.
+    """
+    from agents.runfiles import ALGOS, RunFolderError, algo_class, load_sb3_zip
+
+    if config is not None:
+        return load_sb3_zip(path, {**config, "algo": algo or config.get("algo")}, allow_pickle=allow_pickle)
+    if not allow_pickle:
+        raise RunFolderError(f"{path}: loading an SB3 zip without its run's config.yaml unpickles code from "
+                             "it; give config=... or allow_pickle=True (--allow-pickle) for a trusted file")
+    for name in (algo,) if algo else ALGOS:
         try:
-            return cls.load(str(path), device="cpu")
+            return algo_class(name).load(str(path), device="cpu")
         except Exception:  # noqa: BLE001 — wrong class for this zip: try the next one
             continue
-    raise ValueError(f"cannot load {path} as an SB3 model")
+    raise RunFolderError(f"cannot load {path} as an SB3 model")
 
 
 class _ObsNormalizer:
@@ -425,13 +442,29 @@ class _ObsNormalizer:
         return np.clip(o, -self.clip_obs, self.clip_obs).astype(np.float32)
 
 
-def load_vecnormalize_stats(path: str | Path) -> _ObsNormalizer:
-    """Observation statistics of a ``VecNormalize.save`` pickle."""
+def load_vecnormalize_stats(path: str | Path, allow_pickle: bool = False) -> _ObsNormalizer:
+    """Observation statistics of a run: ``.npz`` (data), or a ``VecNormalize.save`` pickle
+    (runs code from the file: only with ``allow_pickle=True``)."""
+    from types import SimpleNamespace
+
+    from agents.runfiles import RunFolderError, read_vecnormalize_stats
+
+    path = Path(path)
+    if path.suffix == ".npz":
+        st = read_vecnormalize_stats(path)
+        rms = SimpleNamespace(mean=st["obs_mean"], var=st["obs_var"])
+        return _ObsNormalizer(rms, float(st["clip_obs"]), float(st["epsilon"]), bool(st["norm_obs"]))
+    if not allow_pickle:
+        raise RunFolderError(f"{path} is a pickle (loading it runs code from the file); use the run's "
+                             ".npz statistics, or allow_pickle=True (--allow-pickle) for a trusted file")
     import pickle
 
-    with open(path, "rb") as f:
-        vn = pickle.load(f)
-    d = vn.__dict__  # unpickled without its venv: plain attribute access could recurse
+    try:
+        with open(path, "rb") as f:
+            vn = pickle.load(f)
+        d = vn.__dict__  # unpickled without its venv: plain attribute access could recurse
+    except Exception as exc:  # noqa: BLE001 — corrupt or not a VecNormalize
+        raise RunFolderError(f"{path}: not a VecNormalize pickle ({type(exc).__name__}: {exc})") from None
     return _ObsNormalizer(
         d.get("obs_rms"),
         d.get("clip_obs", 10.0),
@@ -440,29 +473,59 @@ def load_vecnormalize_stats(path: str | Path) -> _ObsNormalizer:
     )
 
 
-def load_run(run_dir: str | Path, which: str = "best", name: str | None = None) -> SB3Policy:
-    """The policy of a ``train.py`` run folder (``which`` = best | final)."""
-    import yaml
+def run_files(run_dir: str | Path, which: str = "best") -> dict[str, Path | None]:
+    """The policy and normalisation files :func:`load_run` reads (``which`` = best | final).
+
+    The best model's files when ``which`` is best and it exists (else the final model's):
+    ``policy`` (``[best_]policy.pt``, or None), ``zip`` (``[best_]model.zip``, or None),
+    ``stats`` (``[best_]vecnormalize.npz``, or None), ``pickle`` (``[best_]vecnormalize.pkl``,
+    or None). Every path is checked to lie inside the folder.
+    """
+    from agents.runfiles import RunFolderError, member
 
     run = Path(run_dir)
-    cfg = yaml.safe_load((run / "config.yaml").read_text())
-    algo = cfg["algo"]
-    model_path = run / (
-        "best_model.zip" if which == "best" and (run / "best_model.zip").exists() else "model.zip"
-    )
-    vn_path = run / (
-        "best_vecnormalize.pkl"
-        if which == "best" and (run / "best_vecnormalize.pkl").exists()
-        else "vecnormalize.pkl"
-    )
-    if not model_path.exists():
-        raise FileNotFoundError(f"no trained model in {run} (model.zip / best_model.zip)")
+    if which not in ("best", "final"):
+        raise RunFolderError(f"which must be best or final (got {which!r})")
+    names = {"policy": "policy.pt", "zip": "model.zip", "stats": "vecnormalize.npz",
+             "pickle": "vecnormalize.pkl"}
+    best = {k: member(run, "best_" + v) for k, v in names.items()}
+    use_best = which == "best" and (best["policy"].is_file() or best["zip"].is_file())
+    files = best if use_best else {k: member(run, v) for k, v in names.items()}
+    return {k: (p if p.is_file() else None) for k, p in files.items()}
+
+
+def load_run(run_dir: str | Path, which: str = "best", name: str | None = None,
+             allow_pickle: bool = False) -> SB3Policy:
+    """The policy of a ``train.py`` run folder (``which`` = best | final), read as data.
+
+    Weights from ``[best_]policy.pt`` (or, for older runs, the SB3 zip with its pickled
+    entries rebuilt from the config), the architecture from ``config.yaml``, observation
+    statistics from ``[best_]vecnormalize.npz``; nothing from the folder is unpickled unless
+    ``allow_pickle`` (see :mod:`agents.runfiles`). Errors are one-line
+    :class:`~agents.runfiles.RunFolderError` (a :class:`ValueError`).
+    """
+    from agents.runfiles import RunFolderError, load_policy, run_config
+
+    run = Path(run_dir)
+    cfg = run_config(run)
+    algo = cfg["algo"].lower()
+    files = run_files(run, which)
+    if files["policy"] is not None:
+        model = load_policy(cfg, files["policy"])
+    elif files["zip"] is not None:
+        model = load_sb3_model(files["zip"], algo, config=cfg, allow_pickle=allow_pickle)
+    else:
+        raise RunFolderError(f"no trained model in {run} (policy.pt / model.zip / best_*)")
+    norm_obs = bool((cfg.get("normalize") or {}).get("norm_obs", False))
+    stats = files["stats"] or (files["pickle"] if allow_pickle or norm_obs else None)
     env_kwargs = cfg.get("env_kwargs", {})
+    design = env_kwargs.get("friction", "light")
     return SB3Policy(
-        model_path,
-        vn_path if vn_path.exists() else None,
-        design=env_kwargs.get("friction", "light"),
+        model,
+        stats,
+        design=design,
         env_overrides=env_kwargs,
-        name=name or f"rl-{algo}+{env_kwargs.get('friction', 'light')}",
+        name=name or f"rl-{algo}+{design if isinstance(design, str) else 'custom'}",
         algo=algo,
+        allow_pickle=allow_pickle,
     )

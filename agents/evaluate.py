@@ -936,6 +936,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", default=None, help="override the seeds, e.g. 0,1 (reported in the JSON)")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--allow-pickle", action="store_true",
+                   help="let run folders without pickle-free files load their pickles (runs code from "
+                        "them: only for folders you trust; see agents/runfiles.py)")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -953,37 +956,52 @@ def controllers_from_args(args) -> list[Controller]:
     if args.baselines and args.baselines != "none":
         ctrls += baseline_controllers(args.baselines)
     for run_dir in args.run:
-        ctrls.append(load_run(run_dir, which=args.which))
+        ctrls.append(load_run(run_dir, which=args.which, allow_pickle=args.allow_pickle))
     return ctrls
 
 
 def run(args) -> int:
     """Execute parsed ``evaluate`` arguments; exit code."""
+    from flutter_env.io import check_writable
+
     protocol = reduced_protocol() if args.reduced else Protocol()
-    if args.seeds:
-        protocol = replace(protocol, seeds=tuple(int(s) for s in args.seeds.split(",")))
     try:
+        if args.seeds:
+            seeds = tuple(int(s) for s in args.seeds.split(","))
+            if min(seeds) < 0:
+                raise ValueError
+            protocol = replace(protocol, seeds=seeds)
+    except ValueError:
+        print(f"evaluate: error: --seeds must be a comma list of integers >= 0 (got {args.seeds!r})",
+              file=sys.stderr)
+        return 2
+    try:
+        check_writable(args.out, folder=True)
         ctrls = controllers_from_args(args)
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, OSError) as exc:
         print(f"evaluate: error: {exc}", file=sys.stderr)
         return 2
     if not ctrls:
         print("evaluate: error: nothing to evaluate (give --baselines and/or --run)", file=sys.stderr)
         return 2
     cmd = getattr(args, "command_line", None) or "flutter-env evaluate " + " ".join(sys.argv[2:])
-    res = evaluate(
-        ctrls, protocol, out_dir=args.out, plots=not args.no_plots, progress=not args.quiet, command=cmd
-    )
+    try:
+        res = evaluate(
+            ctrls, protocol, out_dir=args.out, plots=not args.no_plots, progress=not args.quiet, command=cmd
+        )
+    except OSError as exc:
+        print(f"evaluate: error: {exc}", file=sys.stderr)
+        return 2
     print(res["table_markdown"])
     print(f"results: {Path(args.out) / 'results.json'}")
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None, prog: str = "python -m agents.evaluate") -> int:
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     add_arguments(ap)
     args = ap.parse_args(argv)
-    args.command_line = "python -m agents.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
+    args.command_line = f"{prog} " + " ".join(argv if argv is not None else sys.argv[1:])
     return run(args)
 
 

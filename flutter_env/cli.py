@@ -656,7 +656,7 @@ def main(argv: list[str] | None = None) -> int:
         if argv[:1] == ["evaluate"]:
             from agents.evaluate import main as evaluate_main
 
-            return evaluate_main(argv[1:])
+            return evaluate_main(argv[1:], prog="flutter-env evaluate")
         return _run_command(build_parser().parse_args(argv))
     except BrokenPipeError:  # `flutter-env ... | head`: the reader left; say nothing more
         devnull = os.open(os.devnull, os.O_WRONLY)
