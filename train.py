@@ -29,7 +29,6 @@ import argparse
 import ast
 import copy
 import inspect
-import json
 import math
 import os
 import shlex
@@ -41,6 +40,9 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from agents.runfiles import RunFolderError, activation
+from flutter_env.errors import OutputError
 
 ALGOS = ("ppo", "sac", "td3")
 DEFAULT_CONFIG = "configs/ppo_light_friction.yaml"
@@ -80,6 +82,8 @@ class Args:
     """torch device"""
     verbose: int = 0
     """SB3 verbosity (0, 1, 2)"""
+    allow_pickle: bool = False
+    """resume from pickled checkpoint files (.pkl of older runs): runs code from them, trusted runs only"""
 
 
 def field_docs(cls) -> dict[str, str]:
@@ -328,11 +332,7 @@ def build_hyperparams(cfg: dict, n_actions: int = 1) -> dict:
             hp[k] = float(v)
     pk = hp.get("policy_kwargs")
     if isinstance(pk, dict) and isinstance(pk.get("activation_fn"), str):
-        import torch
-
-        pk["activation_fn"] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}[
-            pk["activation_fn"]
-        ]
+        pk["activation_fn"] = activation(pk["activation_fn"])
     for k in ("buffer_size", "batch_size", "n_steps", "learning_starts", "gradient_steps", "n_epochs"):
         if k in hp:
             hp[k] = int(float(hp[k]))
@@ -341,96 +341,153 @@ def build_hyperparams(cfg: dict, n_actions: int = 1) -> dict:
     return hp
 
 
-def _save_atomic(path: Path, saver) -> None:
-    """``saver(tmp)`` then rename onto ``path``."""
+def save_model_files(model, run_dir: Path, prefix: str = "") -> None:
+    """``[prefix]model.zip`` + ``[prefix]vecnormalize.pkl`` (SB3-native) and their pickle-free twins
+    ``[prefix]policy.pt`` + ``[prefix]vecnormalize.npz`` (what :func:`agents.controllers.load_run` reads)."""
+    from agents.runfiles import save_policy_weights, save_vecnormalize_stats
     from flutter_env.io import atomic_path
 
-    with atomic_path(path, suffix=path.suffix) as tmp:
-        saver(str(tmp))
-
-
-def save_checkpoint(model, run_dir: Path, cfg: dict, reason: str = "periodic") -> dict:
-    """Model, VecNormalize (and replay buffer) at the current timestep; update latest.json last."""
-    from flutter_env.io import write_json
-
-    ck = run_dir / "checkpoints"
-    ck.mkdir(parents=True, exist_ok=True)
-    n = int(model.num_timesteps)
-    entry = {"timesteps": n, "model": f"ckpt_{n}.zip", "reason": reason, "time": time.time()}
-    _save_atomic(ck / entry["model"], model.save)
+    with atomic_path(run_dir / f"{prefix}model.zip") as tmp:
+        model.save(str(tmp))
+    save_policy_weights(model.policy, run_dir / f"{prefix}policy.pt")
     vn = model.get_vec_normalize_env()
     if vn is not None:
-        entry["vecnormalize"] = f"vecnormalize_{n}.pkl"
-        _save_atomic(ck / entry["vecnormalize"], vn.save)
-    if (
-        cfg["checkpoint"].get("replay_buffer", True)
-        and hasattr(model, "replay_buffer")
-        and model.replay_buffer is not None
-    ):
-        entry["replay_buffer"] = f"replay_buffer_{n}.pkl"
-        _save_atomic(ck / entry["replay_buffer"], model.save_replay_buffer)
-    latest = ck / "latest.json"
-    hist = json.loads(latest.read_text()).get("history", []) if latest.exists() else []
-    hist = [h for h in hist if h["timesteps"] != n] + [entry]
-    keep = int(cfg["checkpoint"].get("keep", 2))
-    for old in hist[:-keep]:
-        for k in ("model", "vecnormalize", "replay_buffer"):
-            if k in old:
-                (ck / old[k]).unlink(missing_ok=True)
-    hist = hist[-keep:]
-    write_json(latest, {**entry, "history": hist})
-    return entry
+        with atomic_path(run_dir / f"{prefix}vecnormalize.pkl") as tmp:
+            vn.save(str(tmp))
+        save_vecnormalize_stats(vn, run_dir / f"{prefix}vecnormalize.npz")
 
 
-def make_callbacks(cfg: dict, run_dir: Path, eval_env, n_envs: int, progress: bool, total: int):
-    """Checkpointing, evaluation during training (best model + its VecNormalize), wall-clock cap,
-    progress bar: ``(CallbackList, wall-clock callback or None)``."""
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+def planned_timesteps(cfg: dict, start: int, total: int) -> tuple[int, str]:
+    """The step count training will actually reach from ``start`` for a budget ``total``, and why.
 
-    class CheckpointCallback(BaseCallback):
-        """Atomic periodic checkpoint every ``freq_steps`` env steps."""
+    SB3 trains in whole rollouts: PPO collects ``n_steps × n_envs`` steps per update, the
+    off-policy algorithms ``train_freq × n_envs`` (an episode-based ``train_freq`` is not
+    known ahead: then the figure is a lower bound).
+    """
+    hp, n_envs = cfg["hyperparams"], int(cfg["n_envs"])
+    if cfg["algo"] == "ppo":
+        per, unit = (
+            int(float(hp.get("n_steps", 2048))) * n_envs,
+            f"n_steps × n_envs = {hp.get('n_steps', 2048)} × {n_envs}",
+        )
+    else:
+        tf = hp.get("train_freq", 1)
+        k, kind = tf if isinstance(tf, (list, tuple)) else (tf, "step")
+        if str(kind).startswith("episode"):
+            return total, f"at least {total} steps (train_freq counts episodes)"
+        per, unit = int(k) * n_envs, f"train_freq × n_envs = {k} × {n_envs}"
+    left = max(total - start, 0)
+    planned = start + -(-left // per) * per
+    why = f"{planned} steps" + (
+        f" ({total} rounded up to whole rollouts of {unit} = {per} steps)" if planned != total else ""
+    )
+    return planned, why
 
-        def __init__(self, freq_steps: int):
+
+def warm_up_kernels(cfg: dict) -> None:
+    """Compile the env's numba kernels before training, and say so (cached after the first run)."""
+    from flutter_env.envs.sb3 import SB3VecEnv
+
+    print(
+        "train.py: compiling the env's numba kernels (first run only; cached afterwards) ...",
+        end="",
+        file=sys.stderr,
+        flush=True,
+    )
+    t0 = time.perf_counter()
+    env = SB3VecEnv(cfg["env_id"], 1, **cfg["env_kwargs"])
+    env.seed(0)
+    env.reset()
+    env.step(np.zeros((1, 1), np.float32))
+    env.close()
+    print(f" ready in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+
+
+def make_callbacks(cfg: dict, run_dir: Path, eval_env, n_envs: int, progress: bool, total: int, history):
+    """The run's callback (evaluation, best model, checkpoints, stop requests, wall-clock cap) and the
+    progress bar: ``(CallbackList, run callback)``."""
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import sync_envs_normalization
+
+    from agents.runstate import EvalLog, save_checkpoint
+
+    ev, ckc = cfg["eval"], cfg["checkpoint"]
+    cap = (cfg.get("budget") or {}).get("max_train_minutes")
+
+    class RunCallback(BaseCallback):
+        """At each rollout start every counted step has been trained on: evaluate (the best model
+        is replaced only when beaten, across resumes), checkpoint, record; stop on request."""
+
+        def __init__(self):
             super().__init__()
-            self.freq = max(int(freq_steps), 1)
-            self.next_at = None
+            self.log = EvalLog(run_dir / "eval_log")
+            self.eval_freq = int(ev.get("freq_steps", 0)) if eval_env is not None else 0
+            self.ck_freq = max(int(ckc["freq_steps"]), 1)
+            self.max_s = 60.0 * float(cap) if cap else None
+            self.stop_reason: str | None = None
+            self.trained = 0
+
+        @staticmethod
+        def _next(n: int, freq: int) -> int:
+            return (n // freq + 1) * freq
 
         def _on_training_start(self) -> None:
-            self.next_at = (self.model.num_timesteps // self.freq + 1) * self.freq
+            n = self.trained = int(self.model.num_timesteps)
+            self.next_eval = self._next(n, self.eval_freq) if self.eval_freq > 0 else None
+            self.next_ck = self._next(n, self.ck_freq)
+            self.t0 = time.perf_counter()
+
+        def _on_rollout_start(self) -> None:
+            n = self.trained = int(self.model.num_timesteps)
+            if self.next_eval is not None and n >= self.next_eval:
+                self.evaluate()
+                self.next_eval = self._next(n, self.eval_freq)
+            if n >= self.next_ck:
+                save_checkpoint(
+                    self.model,
+                    run_dir / "checkpoints",
+                    ckc.get("keep", 2),
+                    ckc.get("replay_buffer", True),
+                    "periodic",
+                )
+                history.write(n)
+                self.next_ck = self._next(n, self.ck_freq)
 
         def _on_step(self) -> bool:
-            if self.model.num_timesteps >= self.next_at:
-                save_checkpoint(self.model, run_dir, cfg)
-                self.next_at = (self.model.num_timesteps // self.freq + 1) * self.freq
-            return True
+            if self.max_s is not None and time.perf_counter() - self.t0 > self.max_s:
+                self.stop_reason = self.stop_reason or "time_limit"
+            return self.stop_reason is None
 
-    class SaveBest(BaseCallback):
-        """On a new best eval reward: best_model.zip and best_vecnormalize.pkl, atomically."""
-
-        def _on_step(self) -> bool:
-            _save_atomic(run_dir / "best_model.zip", self.model.save)
-            vn = self.model.get_vec_normalize_env()
-            if vn is not None:
-                _save_atomic(run_dir / "best_vecnormalize.pkl", vn.save)
-            return True
-
-    class SeededEval(EvalCallback):
-        """EvalCallback on the same seeded scenarios at every evaluation."""
-
-        def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-                self.eval_env.seed(int(cfg["eval"]["seed"]))
-            return super()._on_step()
+        def evaluate(self) -> None:
+            """Evaluate the current policy on the seeded scenarios; save it when it beats the best."""
+            n = int(self.model.num_timesteps)
+            if self.log.timesteps and self.log.timesteps[-1] == n:
+                return
+            sync_envs_normalization(self.model.get_env(), eval_env)
+            eval_env.seed(int(ev["seed"]))
+            rewards, lengths = evaluate_policy(
+                self.model,
+                eval_env,
+                n_eval_episodes=int(ev["n_episodes"]),
+                deterministic=True,
+                return_episode_rewards=True,
+            )
+            mean = float(np.mean(rewards))
+            self.logger.record("eval/mean_reward", mean)
+            if self.log.add(n, rewards, lengths):
+                save_model_files(self.model, run_dir, "best_")
+                self.log.set_best(n, mean)
 
     class Progress(BaseCallback):
-        """tqdm progress bar over the total budget (continues from the resumed timestep)."""
+        """tqdm progress bar over the planned steps (continues from the resumed timestep)."""
 
         def _on_training_start(self) -> None:
             from tqdm import tqdm
 
             self.bar = tqdm(
                 total=total,
-                initial=self.model.num_timesteps,
+                initial=min(self.model.num_timesteps, total),
                 unit="step",
                 dynamic_ncols=True,
                 desc=f"{cfg['algo']} {cfg['env_id'].split('/')[-1]}",
@@ -438,7 +495,7 @@ def make_callbacks(cfg: dict, run_dir: Path, eval_env, n_envs: int, progress: bo
             )
 
         def _on_step(self) -> bool:
-            self.bar.update(self.model.num_timesteps - self.bar.n)
+            self.bar.update(min(self.model.num_timesteps, total) - self.bar.n)
             r = self.logger.name_to_value.get("eval/mean_reward")
             if r is not None:
                 self.bar.set_postfix(eval_reward=f"{r:.3g}", refresh=False)
@@ -447,42 +504,8 @@ def make_callbacks(cfg: dict, run_dir: Path, eval_env, n_envs: int, progress: bo
         def _on_training_end(self) -> None:
             self.bar.close()
 
-    class WallClock(BaseCallback):
-        """Stop training (cleanly: checkpoint, model, evaluation follow) after ``max_s`` seconds."""
-
-        def __init__(self, max_s: float):
-            super().__init__()
-            self.max_s, self.hit = max_s, False
-
-        def _on_training_start(self) -> None:
-            self.t0 = time.perf_counter()
-
-        def _on_step(self) -> bool:
-            self.hit = time.perf_counter() - self.t0 > self.max_s
-            return not self.hit
-
-    cbs = [CheckpointCallback(cfg["checkpoint"]["freq_steps"])]
-    cap = (cfg.get("budget") or {}).get("max_train_minutes")
-    wall_clock = WallClock(60.0 * float(cap)) if cap else None
-    if wall_clock is not None:
-        cbs.append(wall_clock)
-    ev = cfg["eval"]
-    if ev.get("freq_steps", 0) > 0 and eval_env is not None:
-        cbs.append(
-            SeededEval(
-                eval_env,
-                callback_on_new_best=SaveBest(),
-                n_eval_episodes=int(ev["n_episodes"]),
-                eval_freq=max(int(ev["freq_steps"]) // n_envs, 1),
-                log_path=str(run_dir / "eval_log"),
-                best_model_save_path=None,
-                deterministic=True,
-                verbose=0,
-            )
-        )
-    if progress:
-        cbs.append(Progress())
-    return CallbackList(cbs), wall_clock
+    run_cb = RunCallback()
+    return CallbackList([run_cb, *([Progress()] if progress else [])]), run_cb
 
 
 # ----------------------------------------------------------------------------- main
@@ -493,151 +516,250 @@ def default_run_dir(cfg: dict) -> Path:
     return Path("runs") / f"{tag}_s{cfg['seed']}"
 
 
-def train(args: Args, extra_callbacks: list | None = None, argv: list[str] | None = None) -> Path:
-    """Train (or resume) a run; return its folder."""
-    import torch
-    from stable_baselines3.common.utils import set_random_seed
+def _resume_config(args: Args, run_dir: Path) -> dict:
+    """The config of the run in ``run_dir`` (its config.yaml, safe YAML) with budget-like overrides."""
+    from agents.runfiles import run_config
+
+    try:
+        cfg = run_config(run_dir)
+    except ValueError as exc:
+        raise SystemExit(f"train.py: error: {run_dir} holds no run to resume ({exc})") from None
+    if args.total_timesteps is not None:
+        cfg["n_timesteps"] = int(args.total_timesteps)
+    for item in args.set:  # only budget-like overrides make sense here, but allow any
+        k, v = parse_override(item)
+        set_dotted(cfg, k, v)
+    if args.eval_protocol is not None:
+        cfg["evaluation"]["protocol"] = args.eval_protocol
+    return cfg
+
+
+def _custom_objects(cfg: dict) -> dict:
+    """Load-time replacements rebuilt from the config: schedules and action noise (not picklable
+    across versions, and a run folder is data, not code)."""
+    hp = build_hyperparams(cfg)
+    return {k: hp[k] for k in ("learning_rate", "clip_range", "action_noise") if k in hp}
+
+
+def _load_checkpoint(cls, cfg: dict, entry: dict, ck: Path, venv, args: Args):
+    """``(model, venv)`` from one checkpoint entry; RunFolderError when a file is damaged."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from flutter_env.io import write_json, write_text
+    from agents.runfiles import (
+        apply_vecnormalize_stats,
+        load_replay_buffer,
+        load_sb3_zip,
+        member,
+        read_vecnormalize_stats,
+    )
 
-    torch.set_num_threads(max(int(args.torch_threads), 1))
-    cmdline = "python train.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    if "vecnormalize" in entry:
+        path = member(ck, entry["vecnormalize"])
+        if path.suffix == ".pkl":  # runs of older versions
+            if not args.allow_pickle:
+                raise RunFolderError(f"{path} is a pickle; resume with --allow-pickle if you trust this run")
+            venv = VecNormalize.load(str(path), venv)
+        else:
+            norm = cfg["normalize"] or {}
+            venv = VecNormalize(venv, gamma=float(cfg["hyperparams"].get("gamma", 0.99)), **norm)
+            apply_vecnormalize_stats(venv, read_vecnormalize_stats(path))
+        venv.training = True
+    model = load_sb3_zip(
+        member(ck, entry["model"]),
+        cfg,
+        env=venv,
+        device=args.device,
+        allow_pickle=args.allow_pickle,
+        custom_objects=_custom_objects(cfg),
+        tensorboard_log=str(ck.parent / "tb"),
+    )
+    if "replay_buffer" in entry and getattr(model, "replay_buffer", None) is not None:
+        path = member(ck, entry["replay_buffer"])
+        if path.suffix == ".pkl":
+            if not args.allow_pickle:
+                raise RunFolderError(f"{path} is a pickle; resume with --allow-pickle if you trust this run")
+            model.load_replay_buffer(str(path))
+        elif path.is_file():
+            load_replay_buffer(model.replay_buffer, path)
+    return model, venv
+
+
+def resume_model(cls, cfg: dict, run_dir: Path, venv, args: Args):
+    """The newest intact checkpoint of the run (falling back along the history): ``(model, venv)``."""
+    from agents.runstate import checkpoint_candidates
+
+    ck = run_dir / "checkpoints"
+    failures = []
+    for entry in checkpoint_candidates(ck):
+        try:
+            model, venv_out = _load_checkpoint(cls, cfg, entry, ck, venv, args)
+        except RunFolderError as exc:
+            print(
+                f"train.py: checkpoint at {entry['timesteps']} steps is damaged ({exc}); trying an older one",
+                file=sys.stderr,
+            )
+            failures.append(f"{entry['timesteps']}: {exc}")
+            continue
+        print(f"resuming {run_dir} from {entry['timesteps']} steps", file=sys.stderr)
+        return model, venv_out
+    raise SystemExit(
+        f"train.py: error: no intact checkpoint in {ck} to resume from"
+        + (f" ({'; '.join(failures)})" if failures else "")
+    )
+
+
+def _new_model(cls, cfg: dict, venv, args: Args, run_dir: Path):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    norm = cfg["normalize"] or {}
+    if norm:
+        venv = VecNormalize(venv, gamma=float(cfg["hyperparams"].get("gamma", 0.99)), **norm)
+    try:
+        return cls(
+            cfg["policy"],
+            venv,
+            seed=int(cfg["seed"]),
+            device=args.device,
+            verbose=args.verbose,
+            tensorboard_log=str(run_dir / "tb"),
+            **build_hyperparams(cfg),
+        )
+    except TypeError as exc:
+        raise SystemExit(f"train.py: error: bad hyperparameters for {cfg['algo']}: {exc}") from None
+
+
+def train(args: Args, extra_callbacks: list | None = None, argv: list[str] | None = None) -> Path:
+    """Train (or resume) a run; return its folder. One process per run folder (a lock)."""
+    from agents.runstate import RunLock, RunLockedError
+
     if args.resume:
         if not args.run_dir:
             raise SystemExit("train.py: error: --resume needs --run-dir")
         run_dir = Path(args.run_dir)
-        if not (run_dir / "config.yaml").exists():
-            raise SystemExit(f"train.py: error: {run_dir} holds no run to resume (no config.yaml)")
-        cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
-        latest_path = run_dir / "checkpoints" / "latest.json"
-        if not latest_path.exists():
-            raise SystemExit(f"train.py: error: no checkpoint in {run_dir / 'checkpoints'} to resume from")
-        latest = json.loads(latest_path.read_text())
-        if args.total_timesteps is not None:
-            cfg["n_timesteps"] = int(args.total_timesteps)
-        for item in args.set:  # only budget-like overrides make sense here, but allow any
-            k, v = parse_override(item)
-            set_dotted(cfg, k, v)
-        if args.eval_protocol is not None:
-            cfg["evaluation"]["protocol"] = args.eval_protocol
+        cfg = None
     else:
         cfg = resolve_config(args)
         run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(cfg)
-        if (run_dir / "checkpoints" / "latest.json").exists():
-            raise SystemExit(
-                f"train.py: error: {run_dir} already holds a run; use --resume or another --run-dir"
-            )
-        latest = None
-    run_dir.mkdir(parents=True, exist_ok=True)
+    if args.resume and not (run_dir / "config.yaml").is_file():
+        raise SystemExit(f"train.py: error: {run_dir} holds no run to resume (no config.yaml)")
+    try:
+        with RunLock(run_dir):
+            return _train_locked(args, cfg, run_dir, extra_callbacks, argv)
+    except RunLockedError as exc:
+        raise SystemExit(f"train.py: error: {exc}") from None
+    except OutputError as exc:
+        raise SystemExit(f"train.py: error: {exc}") from None
+
+
+def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, argv) -> Path:
+    import signal
+
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.runstate import TrainingHistory, checkpoint_candidates, save_checkpoint
+    from flutter_env.io import remove_orphans, write_text
+
+    for folder in (run_dir, run_dir / "checkpoints", run_dir / "eval_log"):
+        for p in remove_orphans(folder) if folder.is_dir() else ():
+            print(f"train.py: removed {p.name}, left by an interrupted write", file=sys.stderr)
+    torch.set_num_threads(max(int(args.torch_threads), 1))
+    cmdline = "python train.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    resume = cfg is None
+    if resume:
+        cfg = _resume_config(args, run_dir)
+        if not checkpoint_candidates(run_dir / "checkpoints"):
+            raise SystemExit(f"train.py: error: no checkpoint in {run_dir / 'checkpoints'} to resume from")
+    elif checkpoint_candidates(run_dir / "checkpoints"):
+        raise SystemExit(f"train.py: error: {run_dir} already holds a run; use --resume or another --run-dir")
     write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     with open(run_dir / "command.txt", "a") as f:
         f.write(cmdline + "\n")
     write_text(run_dir / "seed.txt", f"{cfg['seed']}\n")
     seed, n_envs, total = int(cfg["seed"]), int(cfg["n_envs"]), int(cfg["n_timesteps"])
+    warm_up_kernels(cfg)
     set_random_seed(seed)
     cls = algo_class(cfg["algo"])
-    n_resume = 0 if latest is None else len(list((run_dir / "monitor").glob("train*.monitor.csv")))
-    venv = make_env(
-        cfg, n_envs, seed + 1000 * n_resume, run_dir, "train" if not n_resume else f"train_resume{n_resume}"
+    n_resume = len(list((run_dir / "monitor").glob("train*.monitor.csv"))) if resume else 0
+    tag = f"_resume{n_resume}" if n_resume else ""
+    venv = shaped(make_env(cfg, n_envs, seed + 1000 * n_resume, run_dir, f"train{tag}"), cfg)
+    eval_env = shaped(
+        make_env(
+            cfg,
+            max(min(int(cfg["eval"]["n_episodes"]), 64), 1),
+            int(cfg["eval"]["seed"]),
+            run_dir,
+            f"eval{tag}",
+        ),
+        cfg,
+    )
+    model = (
+        resume_model(cls, cfg, run_dir, venv, args)[0]
+        if resume
+        else _new_model(cls, cfg, venv, args, run_dir)
     )
     norm = cfg["normalize"] or {}
-    eval_env = make_env(
-        cfg,
-        max(min(int(cfg["eval"]["n_episodes"]), 64), 1),
-        int(cfg["eval"]["seed"]),
-        run_dir,
-        "eval" if not n_resume else f"eval_resume{n_resume}",
-    )
-    ck = run_dir / "checkpoints"
-    venv = shaped(venv, cfg)
-    eval_env = shaped(eval_env, cfg)
-    if latest is None:
-        if norm:
-            venv = VecNormalize(venv, gamma=float(cfg["hyperparams"].get("gamma", 0.99)), **norm)
-        try:
-            model = cls(
-                cfg["policy"],
-                venv,
-                seed=seed,
-                device=args.device,
-                verbose=args.verbose,
-                tensorboard_log=str(run_dir / "tb"),
-                **build_hyperparams(cfg),
-            )
-        except TypeError as exc:
-            raise SystemExit(f"train.py: error: bad hyperparameters for {cfg['algo']}: {exc}") from None
-    else:
-        if "vecnormalize" in latest:
-            venv = VecNormalize.load(str(ck / latest["vecnormalize"]), venv)
-            venv.training = True
-        model = cls.load(
-            str(ck / latest["model"]),
-            env=venv,
-            device=args.device,
-            tensorboard_log=str(run_dir / "tb"),
-            **_custom_objects(cfg),
-        )
-        if "replay_buffer" in latest and (ck / latest["replay_buffer"]).exists():
-            model.load_replay_buffer(str(ck / latest["replay_buffer"]))
-        print(f"resuming {run_dir} from {latest['timesteps']} steps", file=sys.stderr)
     if norm:
         eval_env = VecNormalize(
             eval_env, training=False, norm_obs=norm.get("norm_obs", True), norm_reward=False
         )
-    callbacks, wall_clock = make_callbacks(cfg, run_dir, eval_env, n_envs, args.progress_bar, total)
+    start = int(model.num_timesteps)
+    planned, why = planned_timesteps(cfg, start, total)
+    print(f"train.py: {cfg['algo']} from {start} to {why}", file=sys.stderr)
+    history = TrainingHistory(run_dir / "training.json")
+    history.start(cmdline, start, planned)
+    callbacks, run_cb = make_callbacks(cfg, run_dir, eval_env, n_envs, args.progress_bar, planned, history)
     if extra_callbacks:
         from stable_baselines3.common.callbacks import CallbackList
 
         callbacks = CallbackList([callbacks, *extra_callbacks])
-    remaining = total - int(model.num_timesteps)
+
+    def on_sigint(signum, frame):  # first Ctrl-C: stop at the next step, cleanly; second: now
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        run_cb.stop_reason = "interrupted"
+        print("\ntrain.py: stopping after this step (Ctrl-C again to abort at once)", file=sys.stderr)
+
+    old_handler = signal.signal(signal.SIGINT, on_sigint)
     t0 = time.perf_counter()
-    interrupted = False
-    if remaining > 0:
-        try:
+    try:
+        if total > start:
             model.learn(
-                remaining,
+                total - start,
                 callback=callbacks,
-                reset_num_timesteps=latest is None,
+                reset_num_timesteps=not resume,
                 tb_log_name=cfg["algo"],
                 progress_bar=False,
             )
-        except KeyboardInterrupt:
-            interrupted = True
+    except KeyboardInterrupt:
+        run_cb.stop_reason = "interrupted"
+    finally:
+        signal.signal(signal.SIGINT, old_handler)
+    if run_cb.stop_reason is not None:  # the partial rollout was not trained on: do not count it
+        model.num_timesteps = run_cb.trained
     wall = time.perf_counter() - t0
-    time_capped = bool(wall_clock is not None and wall_clock.hit)
+    reason = run_cb.stop_reason or "final"
+    ckc = cfg["checkpoint"]
     save_checkpoint(
-        model,
-        run_dir,
-        cfg,
-        reason="interrupted" if interrupted else ("time_limit" if time_capped else "final"),
+        model, run_dir / "checkpoints", ckc.get("keep", 2), ckc.get("replay_buffer", True), reason
     )
-    if interrupted:
+    stopped_by = {
+        "time_limit": "wall-clock cap (budget.max_train_minutes)",
+        "interrupted": "interrupted",
+        "final": "step budget",
+    }[reason]
+    status = {"final": "completed"}.get(reason, reason)
+    history.write(int(model.num_timesteps), status, stopped_by)
+    if reason == "interrupted":
         print(
             f"interrupted at {model.num_timesteps} steps; checkpoint written. Continue with:\n"
             f"  python train.py --run-dir {run_dir} --resume",
             file=sys.stderr,
         )
         raise KeyboardInterrupt
-    _save_atomic(run_dir / "model.zip", model.save)
-    vn = model.get_vec_normalize_env()
-    if vn is not None:
-        _save_atomic(run_dir / "vecnormalize.pkl", vn.save)
-    info_path = run_dir / "training.json"
-    prev = json.loads(info_path.read_text()) if info_path.exists() else {"segments": []}
-    start = total - max(remaining, 0)
-    prev["segments"].append(
-        {
-            "command": cmdline,
-            "start_timesteps": start,
-            "end_timesteps": int(model.num_timesteps),
-            "wall_s": round(wall, 1),
-            "steps_per_s": round((model.num_timesteps - start) / wall, 1) if wall > 0 else None,
-            "stopped_by": "wall-clock cap (budget.max_train_minutes)" if time_capped else "step budget",
-        }
-    )
-    prev["num_timesteps"] = int(model.num_timesteps)
-    write_json(info_path, prev)
+    if cfg["eval"].get("freq_steps", 0) > 0:
+        run_cb.evaluate()  # the final policy competes for the best model too
+    save_model_files(model, run_dir)
     venv.close()
     print(
         f"trained {cfg['algo']} to {model.num_timesteps} steps in {wall:.0f} s -> {run_dir}", file=sys.stderr
@@ -645,13 +767,6 @@ def train(args: Args, extra_callbacks: list | None = None, argv: list[str] | Non
     if args.evaluate:
         run_evaluation(run_dir, cfg, progress=args.progress_bar)
     return run_dir
-
-
-def _custom_objects(cfg: dict) -> dict:
-    """Load-time replacements: schedules are not picklable across versions; rebuild them from the config."""
-    hp = build_hyperparams(cfg)
-    obj = {k: hp[k] for k in ("learning_rate", "clip_range") if k in hp}
-    return {"custom_objects": obj} if obj else {}
 
 
 def run_evaluation(run_dir: Path, cfg: dict, progress: bool = True) -> dict:

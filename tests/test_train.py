@@ -160,7 +160,7 @@ def test_resume_after_interruption_continues_the_counter(tmp_path):
 
     class Interrupt(BaseCallback):
         def _on_step(self) -> bool:
-            if self.model.num_timesteps >= 128:
+            if self.model.num_timesteps >= 200:  # inside the 2nd rollout (128 steps each)
                 raise KeyboardInterrupt
             return True
 
@@ -168,7 +168,8 @@ def test_resume_after_interruption_continues_the_counter(tmp_path):
     args = [*FAST, *PPO_FAST, "--run-dir", str(run), "--no-evaluate"]
     assert train.main([*args, "--total-timesteps", "512"], extra_callbacks=[Interrupt()]) == 130
     latest = json.loads((run / "checkpoints" / "latest.json").read_text())
-    assert latest["reason"] == "interrupted" and 128 <= latest["timesteps"] < 512
+    # the steps of the rollout the interrupt cut short were never trained on: not counted (issue 11.1)
+    assert latest["reason"] == "interrupted" and latest["timesteps"] == 128
     assert not (run / "model.zip").exists()
     # a fresh start into the same folder is refused; --resume continues to the budget
     with pytest.raises(SystemExit):
