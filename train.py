@@ -11,15 +11,27 @@ algorithm, plus env kwargs (reward weights, randomisation), the seed and the bud
 Every run gets its own folder::
 
     config.yaml          resolved config (after --set overrides)    command.txt  command line(s)
-    seed.txt             the seed                                     model.zip    final model
-    vecnormalize.pkl     final VecNormalize statistics                best_model.zip, best_vecnormalize.pkl
-    checkpoints/         periodic checkpoints (atomic), latest.json   monitor/     episode logs (csv)
-    tb/                  TensorBoard logs                             eval/        benchmark results
+    seed.txt             the seed                                     training.json  every segment
+    policy.pt            final policy weights (torch state dict)      vecnormalize.npz  its statistics
+    model.zip            final model, SB3-native                      vecnormalize.pkl  SB3-native
+    best_*               the same four for the best evaluated model   eval_log/    every evaluation,
+    checkpoints/         periodic checkpoints, latest.json                          best.json
+    monitor/             episode logs (csv)                           tb/          TensorBoard logs
+    train.lock           held while a train.py works in the folder   eval/        benchmark results
 
-Checkpoints and models are written to a temporary file and renamed (``os.replace``), so an
-interrupted run never leaves a half-written file; ``--resume`` continues from the latest
-checkpoint with its VecNormalize statistics, replay buffer (off-policy) and timestep
-counter. At the end the trained policy runs the benchmark protocol (``agents/protocol.md``)
+A run folder is data, not code: ``agents.controllers.load_run`` and ``--resume`` read the
+pickle-free files (``agents/runfiles.py``); ``--allow-pickle`` opts in to the pickles of
+older runs. Every file is written to a temporary file and renamed (``os.replace``); a
+checkpoint is taken at a rollout start (so every counted step has been trained on), and
+``latest.json`` is rewritten before old checkpoints are deleted. ``--resume`` continues
+from the newest intact checkpoint (falling back along its history), with its
+VecNormalize statistics, replay buffer (off-policy) and timestep counter; the evaluation
+log, the best score (the best model is replaced only when beaten) and ``training.json``
+carry over. Ctrl-C stops at the next step with a checkpoint (twice: at once); a second
+``train.py`` on the same folder is refused, the lock of a killed one taken over. SB3
+trains in whole rollouts, so the step count actually run is stated before training
+starts (e.g. PPO rounds ``--total-timesteps`` up to a multiple of ``n_steps × n_envs``).
+At the end the trained policy runs the benchmark protocol (``agents/protocol.md``)
 next to the PID-only baselines, unless ``--no-evaluate``.
 """
 
