@@ -55,7 +55,7 @@ import yaml
 
 from agents.runfiles import RunFolderError, activation
 from agents.training import make_callbacks, planned_timesteps, save_model_files, warm_up_kernels
-from flutter_env.errors import OutputError
+from flutter_env.errors import OutputError, ParameterError
 
 ALGOS = ("ppo", "sac", "td3")
 DEFAULT_CONFIG = "configs/ppo_light_friction.yaml"
@@ -155,7 +155,12 @@ def parse_override(item: str) -> tuple[str, Any]:
     if "=" not in item:
         raise SystemExit(f"train.py: error: --set needs KEY=VALUE (got {item!r})")
     k, v = item.split("=", 1)
-    val = yaml.safe_load(v)
+    try:
+        val = yaml.safe_load(v)
+    except (yaml.YAMLError, ValueError, RecursionError):
+        raise SystemExit(
+            f"train.py: error: --set {k.strip()}: {v[:40]!r} is not a valid YAML value"
+        ) from None
     if isinstance(val, str):  # YAML 1.1 reads 1e-4 as a string
         try:
             val = float(val)
@@ -166,7 +171,19 @@ def parse_override(item: str) -> tuple[str, Any]:
 
 def resolve_config(args: Args) -> dict:
     """The run's full config: the YAML file, the algo/env section, command-line overrides."""
-    raw = yaml.safe_load(Path(args.config).read_text())
+    from flutter_env.config import flatten_mapping, read_yaml_file
+
+    raw = read_yaml_file(args.config, "--config file")
+    if not isinstance(raw, dict):
+        raise SystemExit(f"train.py: error: {args.config} must be a mapping (got {type(raw).__name__})")
+    flatten_mapping(raw, f"--config file '{args.config}'")  # refuses recursive anchors and alias bombs
+    try:
+        return _resolve(args, raw)
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise SystemExit(f"train.py: error: {args.config}: bad value ({exc})") from None
+
+
+def _resolve(args: Args, raw: dict) -> dict:
     algo = (args.algo or raw.get("algo", "ppo")).lower()
     env_id = args.env_id or raw.get("env_id", "flutter_env/FinFlutter-LightFriction-v0")
     section = raw.get(env_id)
@@ -439,7 +456,7 @@ def resume_model(cls, cfg: dict, run_dir: Path, venv, args: Args):
     for entry in checkpoint_candidates(ck):
         try:
             model, venv_out = _load_checkpoint(cls, cfg, entry, ck, venv, args)
-        except RunFolderError as exc:
+        except Exception as exc:  # noqa: BLE001 — damaged: RunFolderError, or a corrupt pickle (opt-in)
             print(
                 f"train.py: checkpoint at {entry['timesteps']} steps is damaged ({exc}); trying an older one",
                 file=sys.stderr,
@@ -656,6 +673,14 @@ def main(argv: list[str] | None = None, extra_callbacks: list | None = None) -> 
         train(args, extra_callbacks=extra_callbacks, argv=argv)
     except KeyboardInterrupt:
         return 130
+    except ParameterError as exc:  # bad config, run folder or output path: one line, exit 2
+        print(f"train.py: error: {exc}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:
+        if isinstance(exc.code, str):
+            print(exc.code, file=sys.stderr)
+            return 2
+        raise
     return 0
 
 

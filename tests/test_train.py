@@ -172,8 +172,7 @@ def test_resume_after_interruption_continues_the_counter(tmp_path):
     assert latest["reason"] == "interrupted" and latest["timesteps"] == 128
     assert not (run / "model.zip").exists()
     # a fresh start into the same folder is refused; --resume continues to the budget
-    with pytest.raises(SystemExit):
-        train.main([*args, "--total-timesteps", "512"])
+    assert train.main([*args, "--total-timesteps", "512"]) == 2
     assert train.main(["--run-dir", str(run), "--resume", "--no-evaluate", "--no-progress-bar"]) == 0
     info = json.loads((run / "training.json").read_text())
     seg = info["segments"][-1]

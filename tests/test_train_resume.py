@@ -185,8 +185,9 @@ def test_one_train_per_run_folder_and_stale_locks(tmp_path, capsys):
                          stdout=subprocess.PIPE, text=True)
     try:
         assert p.stdout.readline().strip() == "locked"
-        with pytest.raises(SystemExit, match=rf"in use by another train.py \(pid {p.pid}"):
-            train.main([*BASE, "--run-dir", str(run), "--total-timesteps", "128"])
+        capsys.readouterr()
+        assert train.main([*BASE, "--run-dir", str(run), "--total-timesteps", "128"]) == 2
+        assert f"in use by another train.py (pid {p.pid}" in capsys.readouterr().err
         assert not (run / "config.yaml").exists()  # nothing written into the held folder
     finally:
         p.send_signal(signal.SIGKILL)
@@ -228,3 +229,22 @@ def test_kill_9_then_resume(tmp_path):
     segs = json.loads((run / "training.json").read_text())["segments"]
     assert segs[0]["status"] == "killed" and segs[0]["end_timesteps"] >= 384
     assert segs[1]["start_timesteps"] == n_killed and segs[1]["status"] == "completed"
+
+
+@pytest.mark.parametrize(("extra", "msg"), [
+    (["--set", "hyperparams.gamma={"], "not a valid YAML value"),
+    (["--set", "hyperparams.gamma=[1"], "not a valid YAML value"),
+    (["--config", "{bad_utf8}"], "is not UTF-8"),
+    (["--config", "{recursive}"], "recursive YAML anchor"),
+    (["--config", "{folder}"], "is a folder"),
+    (["--resume"], "holds no run to resume"),
+])
+def test_train_bad_input_one_line_exit_2(tmp_path, capsys, extra, msg):
+    (tmp_path / "bad_utf8.yaml").write_bytes(b"algo: \xff\n")
+    (tmp_path / "recursive.yaml").write_text("a: &x\n  b: *x\n")
+    subs = {"{bad_utf8}": tmp_path / "bad_utf8.yaml", "{recursive}": tmp_path / "recursive.yaml",
+            "{folder}": tmp_path}
+    extra = [str(subs.get(e, e)) for e in extra]
+    rc = train.main([*BASE, "--run-dir", str(tmp_path / "run"), "--total-timesteps", "128", *extra])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err and msg in err, err
