@@ -38,3 +38,17 @@ def make_system(params, **changes):
 @pytest.fixture(scope="session")
 def no_friction_params(params):
     return replace(params, friction=replace(params.friction, enabled=False))
+
+
+@pytest.fixture
+def read_only_fs(monkeypatch):
+    """Every new file or folder fails with EACCES, as on a read-only folder (even as root)."""
+    import errno
+    import os
+    import tempfile
+
+    def denied(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", str(kwargs.get("dir") or args[0]))
+
+    monkeypatch.setattr(tempfile, "mkstemp", denied)
+    monkeypatch.setattr(os, "mkdir", denied)

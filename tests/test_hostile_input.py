@@ -72,18 +72,10 @@ def test_malformed_input_one_line_exit_2(capsys, tmp_path, argv, msg):
     assert not [p for p in tmp_path.rglob(".*") if ".tmp-" in p.name]  # no temp file left
 
 
-def test_read_only_output_folder(capsys, tmp_path):
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o500)
-    try:
-        if os.access(ro, os.W_OK):
-            pytest.skip("running as root: permissions are not enforced")
-        code = main(["sweep", "--speeds", "700", *SHORT, "--out", str(ro / "x.json")])
-        err = capsys.readouterr().err
-        assert code == 2 and "Permission denied" in err and "Traceback" not in err
-    finally:
-        ro.chmod(0o700)
+def test_read_only_output_folder(capsys, tmp_path, read_only_fs):
+    code = main(["sweep", "--speeds", "700", *SHORT, "--out", str(tmp_path / "ro" / "x.json")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Permission denied" in err and "Traceback" not in err and err.count("\n") == 1
 
 
 def test_disk_full_is_a_clean_error(tmp_path, monkeypatch):

@@ -209,21 +209,12 @@ def test_evaluate_help_names_the_cli(capsys):
     assert out.startswith("usage: flutter-env evaluate") and "--allow-pickle" in out
 
 
-def test_evaluate_read_only_out(capsys, tmp_path):
-    import os
-
+def test_evaluate_read_only_out(capsys, tmp_path, read_only_fs):
     from flutter_env.cli import main
 
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o500)
-    try:
-        if os.access(ro, os.W_OK):
-            pytest.skip("running as root: permissions are not enforced")
-        code = main(["evaluate", "--baselines", "pid+light", "--reduced", "--out", str(ro / "eval")])
-        assert code == 2 and "Traceback" not in capsys.readouterr().err
-    finally:
-        ro.chmod(0o700)
+    code = main(["evaluate", "--baselines", "pid+light", "--reduced", "--out", str(tmp_path / "ro" / "eval")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Permission denied" in err and "Traceback" not in err and err.count("\n") == 1
 
 
 if __name__ == "__main__":

@@ -20,9 +20,8 @@ pytest.importorskip("stable_baselines3")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 import train  # noqa: E402
-from tests.test_train import FAST, PPO_FAST  # noqa: E402
-
 from agents.runstate import RunLock, save_checkpoint  # noqa: E402
+from tests.test_train import FAST, PPO_FAST  # noqa: E402
 
 BASE = [*FAST, *PPO_FAST, "--no-evaluate"]  # rollouts of 32 steps × 4 envs = 128
 
@@ -57,8 +56,9 @@ def test_resume_keeps_evaluations_best_model_and_history(tmp_path, capsys):
     best = run / "eval_log" / "best.json"
     best.write_text(json.dumps({"timesteps": 256, "mean_reward": 1e9}))
     before = _digest(run / "best_model.zip")
-    rc = train.main(["--run-dir", str(run), "--resume", "--total-timesteps", "640", "--no-evaluate",
-                     "--no-progress-bar"])
+    rc = train.main(
+        ["--run-dir", str(run), "--resume", "--total-timesteps", "640", "--no-evaluate", "--no-progress-bar"]
+    )
     assert rc == 0
     assert _evals(run) == [128, 256, 384, 512, 640]  # every evaluation of both segments
     assert _digest(run / "best_model.zip") == before and json.loads(best.read_text())["mean_reward"] == 1e9
@@ -66,7 +66,9 @@ def test_resume_keeps_evaluations_best_model_and_history(tmp_path, capsys):
     segs = info["segments"]
     assert [s["status"] for s in segs] == ["interrupted", "completed"]
     assert (segs[0]["start_timesteps"], segs[0]["end_timesteps"]) == (0, 256)
-    assert (segs[1]["start_timesteps"], segs[1]["end_timesteps"]) == (256, 640) and info["num_timesteps"] == 640
+    assert (segs[1]["start_timesteps"], segs[1]["end_timesteps"]) == (256, 640) and info[
+        "num_timesteps"
+    ] == 640
 
 
 def test_best_model_follows_the_best_evaluation(tmp_path):
@@ -76,7 +78,9 @@ def test_best_model_follows_the_best_evaluation(tmp_path):
         means = np.nanmean(z["results"], axis=1)
         k = int(np.argmax(means))  # first maximum: a tie does not replace
         assert json.loads((run / "eval_log" / "best.json").read_text()) == {
-            "timesteps": int(z["timesteps"][k]), "mean_reward": float(means[k])}
+            "timesteps": int(z["timesteps"][k]),
+            "mean_reward": float(means[k]),
+        }
     for f in ("best_policy.pt", "best_vecnormalize.npz", "policy.pt", "vecnormalize.npz"):
         assert (run / f).is_file(), f
 
@@ -87,7 +91,10 @@ def test_total_timesteps_rounding_is_stated_and_the_bar_does_not_overflow(tmp_pa
     assert train.main([*args, "--run-dir", str(run), "--total-timesteps", "200"]) == 0
     err = capsys.readouterr().err
     assert "compiling the env's numba kernels" in err and "ready in" in err
-    assert "from 0 to 256 steps (200 rounded up to whole rollouts of n_steps × n_envs = 32 × 4 = 128 steps)" in err
+    assert (
+        "from 0 to 256 steps (200 rounded up to whole rollouts of n_steps × n_envs = 32 × 4 = 128 steps)"
+        in err
+    )
     import re
 
     pairs = [(int(a), int(b)) for a, b in re.findall(r"(\d+)/(\d+) \[", err)]
@@ -140,8 +147,19 @@ def test_latest_json_names_outside_the_folder_are_never_used(tmp_path, capsys):
     evil = {"timesteps": 999_999, "model": "../../victim.txt", "vecnormalize": "../../victim.txt"}
     latest["history"] = [evil, *latest["history"]]
     (ck / "latest.json").write_text(json.dumps({**latest, "history": latest["history"]}))
-    rc = train.main(["--run-dir", str(run), "--resume", "--total-timesteps", "384", "--no-evaluate",
-                     "--no-progress-bar", "--set", "checkpoint.keep=1"])
+    rc = train.main(
+        [
+            "--run-dir",
+            str(run),
+            "--resume",
+            "--total-timesteps",
+            "384",
+            "--no-evaluate",
+            "--no-progress-bar",
+            "--set",
+            "checkpoint.keep=1",
+        ]
+    )
     assert rc == 0 and victim.read_text() == "precious"
     assert "victim" not in (ck / "latest.json").read_text()
 
@@ -157,15 +175,21 @@ def test_resume_falls_back_to_the_last_intact_checkpoint(tmp_path, capsys):
     z.write_bytes(z.read_bytes()[:1000])  # truncated
     (ck / "vecnormalize_256.npz").write_bytes(b"garbage")  # and the one before: corrupt statistics
     capsys.readouterr()
-    rc = train.main(["--run-dir", str(run), "--resume", "--total-timesteps", "512", "--no-evaluate",
-                     "--no-progress-bar"])
+    rc = train.main(
+        ["--run-dir", str(run), "--resume", "--total-timesteps", "512", "--no-evaluate", "--no-progress-bar"]
+    )
     err = capsys.readouterr().err
-    assert rc == 0 and "checkpoint at 384 steps is damaged" in err and "checkpoint at 256 steps is damaged" in err
+    assert (
+        rc == 0
+        and "checkpoint at 384 steps is damaged" in err
+        and "checkpoint at 256 steps is damaged" in err
+    )
     assert "resuming" in err and "from 128 steps" in err
     # a damaged latest.json: the checkpoint files on disk are found
     (ck / "latest.json").write_text("{not json")
-    rc = train.main(["--run-dir", str(run), "--resume", "--total-timesteps", "640", "--no-evaluate",
-                     "--no-progress-bar"])
+    rc = train.main(
+        ["--run-dir", str(run), "--resume", "--total-timesteps", "640", "--no-evaluate", "--no-progress-bar"]
+    )
     assert rc == 0 and json.loads((ck / "latest.json").read_text())["timesteps"] == 640
 
 
@@ -181,8 +205,9 @@ with RunLock({run!r}):
 
 def test_one_train_per_run_folder_and_stale_locks(tmp_path, capsys):
     run = tmp_path / "run"
-    p = subprocess.Popen([sys.executable, "-c", HOLD.format(root=str(ROOT), run=str(run))],
-                         stdout=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-c", HOLD.format(root=str(ROOT), run=str(run))], stdout=subprocess.PIPE, text=True
+    )
     try:
         assert p.stdout.readline().strip() == "locked"
         capsys.readouterr()
@@ -202,7 +227,15 @@ def test_kill_9_then_resume(tmp_path):
     temporary files and trains on from the last checkpoint."""
     run = tmp_path / "run"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [sys.executable, str(ROOT / "train.py"), *BASE, "--run-dir", str(run), "--total-timesteps", "100000"]
+    cmd = [
+        sys.executable,
+        str(ROOT / "train.py"),
+        *BASE,
+        "--run-dir",
+        str(run),
+        "--total-timesteps",
+        "100000",
+    ]
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     latest = run / "checkpoints" / "latest.json"
     try:
@@ -221,8 +254,17 @@ def test_kill_9_then_resume(tmp_path):
     assert evals_before[:3] == [128, 256, 384]
     orphan = run / "checkpoints" / ".ckpt_999.zip.tmp-abcdefgh.zip"  # as a killed write leaves it
     orphan.write_bytes(b"half")
-    rc = train.main(["--run-dir", str(run), "--resume", "--total-timesteps", str(n_killed + 256),
-                     "--no-evaluate", "--no-progress-bar"])
+    rc = train.main(
+        [
+            "--run-dir",
+            str(run),
+            "--resume",
+            "--total-timesteps",
+            str(n_killed + 256),
+            "--no-evaluate",
+            "--no-progress-bar",
+        ]
+    )
     assert rc == 0 and not orphan.exists()
     evals = _evals(run)
     assert evals[: len(evals_before)] == evals_before and evals[-1] == n_killed + 256
@@ -231,19 +273,25 @@ def test_kill_9_then_resume(tmp_path):
     assert segs[1]["start_timesteps"] == n_killed and segs[1]["status"] == "completed"
 
 
-@pytest.mark.parametrize(("extra", "msg"), [
-    (["--set", "hyperparams.gamma={"], "not a valid YAML value"),
-    (["--set", "hyperparams.gamma=[1"], "not a valid YAML value"),
-    (["--config", "{bad_utf8}"], "is not UTF-8"),
-    (["--config", "{recursive}"], "recursive YAML anchor"),
-    (["--config", "{folder}"], "is a folder"),
-    (["--resume"], "holds no run to resume"),
-])
+@pytest.mark.parametrize(
+    ("extra", "msg"),
+    [
+        (["--set", "hyperparams.gamma={"], "not a valid YAML value"),
+        (["--set", "hyperparams.gamma=[1"], "not a valid YAML value"),
+        (["--config", "{bad_utf8}"], "is not UTF-8"),
+        (["--config", "{recursive}"], "recursive YAML anchor"),
+        (["--config", "{folder}"], "is a folder"),
+        (["--resume"], "holds no run to resume"),
+    ],
+)
 def test_train_bad_input_one_line_exit_2(tmp_path, capsys, extra, msg):
     (tmp_path / "bad_utf8.yaml").write_bytes(b"algo: \xff\n")
     (tmp_path / "recursive.yaml").write_text("a: &x\n  b: *x\n")
-    subs = {"{bad_utf8}": tmp_path / "bad_utf8.yaml", "{recursive}": tmp_path / "recursive.yaml",
-            "{folder}": tmp_path}
+    subs = {
+        "{bad_utf8}": tmp_path / "bad_utf8.yaml",
+        "{recursive}": tmp_path / "recursive.yaml",
+        "{folder}": tmp_path,
+    }
     extra = [str(subs.get(e, e)) for e in extra]
     rc = train.main([*BASE, "--run-dir", str(tmp_path / "run"), "--total-timesteps", "128", *extra])
     err = capsys.readouterr().err
