@@ -340,7 +340,10 @@ def ShapedCost(
 def algo_class(algo: str):
     import stable_baselines3 as sb3
 
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
+    if algo not in classes:
+        raise SystemExit(f"train.py: error: algo must be one of {', '.join(ALGOS)} (got {algo!r})")
+    return classes[algo]
 
 
 def build_hyperparams(cfg: dict, n_actions: int = 1) -> dict:
@@ -621,6 +624,8 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
         )
         raise KeyboardInterrupt
     if cfg["eval"].get("freq_steps", 0) > 0:
+        if run_cb.model is None:  # no training in this segment (the budget was already reached)
+            run_cb.init_callback(model)
         run_cb.evaluate()  # the final policy competes for the best model too
     save_model_files(model, run_dir)
     venv.close()

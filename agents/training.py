@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -151,7 +152,8 @@ def make_callbacks(cfg: dict, run_dir: Path, eval_env, n_envs: int, progress: bo
                 return_episode_rewards=True,
             )
             mean = float(np.mean(rewards))
-            self.logger.record("eval/mean_reward", mean)
+            with contextlib.suppress(AttributeError):  # no logger before the first learn()
+                self.logger.record("eval/mean_reward", mean)
             if self.log.add(n, rewards, lengths):
                 save_model_files(self.model, run_dir, "best_")
                 self.log.set_best(n, mean)

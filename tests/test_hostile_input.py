@@ -59,6 +59,7 @@ CASES = [
 ]
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # overflow of the 1e308 cases, reported as errors
 @pytest.mark.parametrize(("argv", "msg"), CASES, ids=[" ".join(a)[:60] for a, _ in CASES])
 def test_malformed_input_one_line_exit_2(capsys, tmp_path, argv, msg):
     fx = _fixtures(tmp_path)

@@ -83,6 +83,9 @@ def test_best_model_follows_the_best_evaluation(tmp_path):
         }
     for f in ("best_policy.pt", "best_vecnormalize.npz", "policy.pt", "vecnormalize.npz"):
         assert (run / f).is_file(), f
+    n_evals = len(_evals(run))  # resuming a finished run trains and evaluates nothing more
+    assert train.main(["--run-dir", str(run), "--resume", "--no-evaluate", "--no-progress-bar"]) == 0
+    assert len(_evals(run)) == n_evals
 
 
 def test_total_timesteps_rounding_is_stated_and_the_bar_does_not_overflow(tmp_path, capsys):
