@@ -624,7 +624,7 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
         )
         raise KeyboardInterrupt
     if cfg["eval"].get("freq_steps", 0) > 0:
-        if run_cb.model is None:  # no training in this segment (the budget was already reached)
+        if getattr(run_cb, "model", None) is None:  # nothing trained in this segment (budget reached)
             run_cb.init_callback(model)
         run_cb.evaluate()  # the final policy competes for the best model too
     save_model_files(model, run_dir)
