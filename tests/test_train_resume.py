@@ -299,3 +299,46 @@ def test_train_bad_input_one_line_exit_2(tmp_path, capsys, extra, msg):
     rc = train.main([*BASE, "--run-dir", str(tmp_path / "run"), "--total-timesteps", "128", *extra])
     err = capsys.readouterr().err
     assert rc == 2 and "Traceback" not in err and msg in err, err
+
+
+def test_replay_buffer_and_statistics_round_trip_without_pickles(tmp_path):
+    from gymnasium import spaces
+    from stable_baselines3.common.buffers import ReplayBuffer
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from agents.runfiles import (
+        apply_vecnormalize_stats,
+        load_replay_buffer,
+        read_vecnormalize_stats,
+        save_replay_buffer,
+        save_vecnormalize_stats,
+    )
+
+    obs, act = spaces.Box(-1, 1, (3,), np.float32), spaces.Box(-1, 1, (1,), np.float32)
+    buf = ReplayBuffer(50, obs, act, n_envs=2)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        buf.add(rng.random((2, 3)), rng.random((2, 3)), rng.random((2, 1)), rng.random(2), np.zeros(2),
+                [{}, {}])
+    save_replay_buffer(buf, tmp_path / "rb.npz")
+    new = ReplayBuffer(50, obs, act, n_envs=2)
+    load_replay_buffer(new, tmp_path / "rb.npz")
+    assert (new.pos, new.full) == (buf.pos, buf.full)
+    np.testing.assert_array_equal(new.observations, buf.observations)
+    np.testing.assert_array_equal(new.rewards, buf.rewards)
+
+    import gymnasium as gym
+
+    def make():
+        return gym.make("flutter_env/FinFlutter-LightFriction-v0", episode_duration=0.01)
+
+    vn = VecNormalize(DummyVecEnv([make]), gamma=0.9)
+    vn.reset()
+    for _ in range(5):
+        vn.step(np.zeros((1, 1)))
+    save_vecnormalize_stats(vn, tmp_path / "vn.npz")
+    vn2 = VecNormalize(DummyVecEnv([make]))
+    apply_vecnormalize_stats(vn2, read_vecnormalize_stats(tmp_path / "vn.npz"))
+    np.testing.assert_array_equal(vn2.obs_rms.mean, vn.obs_rms.mean)
+    np.testing.assert_array_equal(vn2.ret_rms.var, vn.ret_rms.var)
+    assert (vn2.gamma, vn2.obs_rms.count) == (0.9, vn.obs_rms.count)
