@@ -318,8 +318,9 @@ def test_replay_buffer_and_statistics_round_trip_without_pickles(tmp_path):
     buf = ReplayBuffer(50, obs, act, n_envs=2)
     rng = np.random.default_rng(0)
     for _ in range(30):
-        buf.add(rng.random((2, 3)), rng.random((2, 3)), rng.random((2, 1)), rng.random(2), np.zeros(2),
-                [{}, {}])
+        buf.add(
+            rng.random((2, 3)), rng.random((2, 3)), rng.random((2, 1)), rng.random(2), np.zeros(2), [{}, {}]
+        )
     save_replay_buffer(buf, tmp_path / "rb.npz")
     new = ReplayBuffer(50, obs, act, n_envs=2)
     load_replay_buffer(new, tmp_path / "rb.npz")
@@ -342,3 +343,38 @@ def test_replay_buffer_and_statistics_round_trip_without_pickles(tmp_path):
     np.testing.assert_array_equal(vn2.obs_rms.mean, vn.obs_rms.mean)
     np.testing.assert_array_equal(vn2.ret_rms.var, vn.ret_rms.var)
     assert (vn2.gamma, vn2.obs_rms.count) == (0.9, vn.obs_rms.count)
+
+
+def test_ctrl_c_stops_cleanly_at_a_trained_step(tmp_path):
+    """SIGINT to a real train.py: exit 130, a checkpoint at a whole rollout, the segment on record."""
+    run = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [
+        sys.executable,
+        str(ROOT / "train.py"),
+        *BASE,
+        "--run-dir",
+        str(run),
+        "--total-timesteps",
+        "100000",
+    ]
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    latest = run / "checkpoints" / "latest.json"
+    try:
+        t_end = time.time() + 240
+        while not (latest.exists() and json.loads(latest.read_text())["timesteps"] >= 256):
+            assert time.time() < t_end, "no checkpoint within 240 s"
+            time.sleep(0.2)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode == 130, err[-2000:]
+    assert "Traceback" not in err and "Continue with" in err
+    ck = json.loads(latest.read_text())
+    assert ck["reason"] == "interrupted" and ck["timesteps"] % 128 == 0
+    seg = json.loads((run / "training.json").read_text())["segments"][-1]
+    assert seg["status"] == "interrupted" and seg["end_timesteps"] == ck["timesteps"]
+    assert json.loads((run / "train.lock").read_text() or "{}") == {}  # released on a clean end
