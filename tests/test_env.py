@@ -106,7 +106,7 @@ def test_bad_actions_and_config():
     clip.reset(seed=0)
     _, _, _, _, info = clip.step(np.array([3.0], np.float32))
     assert info["n_clipped_actions"] == 1
-    for bad, msg in [({"speed": -1}, "speed must be >= 0"), ({"freeplay_deg": -0.1}, "freeplay_deg"),
+    for bad, msg in [({"speed": -1}, r"speed must be in \[0, 3000"), ({"freeplay_deg": -0.1}, "freeplay_deg"),
                      ({"friction": "sticky"}, "friction design"), ({"action_mode": "torque"}, "action_mode"),
                      ({"substep": 3e-4}, "whole multiple"), ({"mach": 2}, "unknown env config keys"),
                      ({"randomize": {"speed": {"dist": "normal"}}}, "randomize.speed"),

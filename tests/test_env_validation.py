@@ -73,6 +73,11 @@ def test_actions_of_the_wrong_type_or_shape_are_refused():
     venv.step(np.zeros((4, 1)))
 
 
+def test_config_speed_is_bounded():
+    with pytest.raises(ParameterError, match=r"speed must be in \[0, 3000\]"):
+        gym.make("flutter_env/FinFlutter-LightFriction-v0", speed=1e308)
+
+
 def test_episode_duration_is_bounded():
     with pytest.raises(ParameterError, match=r"episode_duration must be in \(0, 60\]"):
         gym.make("flutter_env/FinFlutter-LightFriction-v0", episode_duration=1e9)

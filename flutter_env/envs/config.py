@@ -14,9 +14,9 @@ from dataclasses import dataclass, fields, replace
 
 from flutter_env.envs.designs import friction_design
 from flutter_env.envs.guidance import PROFILES
-from flutter_env.envs.randomization import parse_spec
+from flutter_env.envs.randomization import LIMITS, parse_spec
 from flutter_env.envs.rewards import RewardWeights
-from flutter_env.errors import ParameterError, check_nonnegative, check_positive, check_range
+from flutter_env.errors import ParameterError, check_positive, check_range
 from flutter_env.model._fields import param, param_factory
 
 ACTION_MODES = ("voltage", "command")
@@ -28,7 +28,7 @@ MAX_EPISODE_S = 60.0
 class FinFlutterConfig:
     """Scenario, action, timing, observation and reward settings."""
 
-    speed: float = param(850.0, "m/s", "flight speed (when not randomised)")
+    speed: float = param(850.0, "m/s", "flight speed (when not randomised), in [0, 3000]")
     delta0_deg: float = param(1.0, "deg", "initial fin deflection at release")
     freeplay_deg: float = param(0.2, "deg", "freeplay half-width e")
     friction: str | dict = param("light", "-", "friction-sheet design: none|light|nominal|heavy or a "
@@ -56,7 +56,7 @@ class FinFlutterConfig:
     params: dict = param_factory(dict, "-", "model overrides by dotted path, e.g. {'pid.kp': 1000}")
 
     def __post_init__(self) -> None:
-        check_nonnegative("speed", self.speed)
+        check_range("speed", self.speed, *LIMITS["speed"])
         check_range("delta0_deg", self.delta0_deg, -self.delta_limit_deg, self.delta_limit_deg,
                     lo_open=True, hi_open=True)
         check_range("freeplay_deg", self.freeplay_deg, 0.0, 10.0)
