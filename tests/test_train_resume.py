@@ -225,10 +225,8 @@ def test_one_train_per_run_folder_and_stale_locks(tmp_path, capsys):
     assert "stale lock" in capsys.readouterr().err
 
 
-def test_kill_9_then_resume(tmp_path):
-    """A real ``kill -9`` mid-training: the resume keeps the evaluations and the history, cleans the
-    temporary files and trains on from the last checkpoint."""
-    run = tmp_path / "run"
+def _training_subprocess(run: Path, min_steps: int, **popen) -> subprocess.Popen:
+    """A real ``train.py`` on ``run``, returned once a checkpoint of ``min_steps`` or more is written."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [
         sys.executable,
@@ -239,19 +237,25 @@ def test_kill_9_then_resume(tmp_path):
         "--total-timesteps",
         "100000",
     ]
-    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, **popen)
     latest = run / "checkpoints" / "latest.json"
-    try:
-        t_end = time.time() + 240
-        while time.time() < t_end:
-            if latest.exists() and json.loads(latest.read_text())["timesteps"] >= 384:
-                break
-            time.sleep(0.2)
-        else:
-            pytest.fail("no checkpoint within 240 s")
-    finally:
-        p.send_signal(signal.SIGKILL)
-        p.wait()
+    t_end = time.time() + 240
+    while not (latest.exists() and json.loads(latest.read_text())["timesteps"] >= min_steps):
+        if time.time() > t_end or p.poll() is not None:
+            p.kill()
+            pytest.fail(f"no checkpoint of {min_steps} steps within 240 s (rc {p.wait()})")
+        time.sleep(0.2)
+    return p
+
+
+def test_kill_9_then_resume(tmp_path):
+    """A real ``kill -9`` mid-training: the resume keeps the evaluations and the history, cleans the
+    temporary files and trains on from the last checkpoint."""
+    run = tmp_path / "run"
+    latest = run / "checkpoints" / "latest.json"
+    p = _training_subprocess(run, 384, stderr=subprocess.DEVNULL)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
     n_killed = json.loads(latest.read_text())["timesteps"]
     evals_before = _evals(run)
     assert evals_before[:3] == [128, 256, 384]
@@ -348,23 +352,9 @@ def test_replay_buffer_and_statistics_round_trip_without_pickles(tmp_path):
 def test_ctrl_c_stops_cleanly_at_a_trained_step(tmp_path):
     """SIGINT to a real train.py: exit 130, a checkpoint at a whole rollout, the segment on record."""
     run = tmp_path / "run"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [
-        sys.executable,
-        str(ROOT / "train.py"),
-        *BASE,
-        "--run-dir",
-        str(run),
-        "--total-timesteps",
-        "100000",
-    ]
-    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     latest = run / "checkpoints" / "latest.json"
+    p = _training_subprocess(run, 256, stderr=subprocess.PIPE, text=True)
     try:
-        t_end = time.time() + 240
-        while not (latest.exists() and json.loads(latest.read_text())["timesteps"] >= 256):
-            assert time.time() < t_end, "no checkpoint within 240 s"
-            time.sleep(0.2)
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=120)
     finally:
