@@ -515,6 +515,8 @@ def train(args: Args, extra_callbacks: list | None = None, argv: list[str] | Non
         raise SystemExit(f"train.py: error: {exc}") from None
     except OutputError as exc:
         raise SystemExit(f"train.py: error: {exc}") from None
+    except OSError as exc:  # the run folder itself: a file, read-only, disk full, ...
+        raise SystemExit(f"train.py: error: cannot use {run_dir} as run folder: {exc.strerror}") from None
 
 
 def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, argv) -> Path:

@@ -289,6 +289,7 @@ def test_kill_9_then_resume(tmp_path):
         (["--config", "{recursive}"], "recursive YAML anchor"),
         (["--config", "{folder}"], "is a folder"),
         (["--resume"], "holds no run to resume"),
+    (["--run-dir", "{file}"], "cannot use"),
     ],
 )
 def test_train_bad_input_one_line_exit_2(tmp_path, capsys, extra, msg):
@@ -298,6 +299,7 @@ def test_train_bad_input_one_line_exit_2(tmp_path, capsys, extra, msg):
         "{bad_utf8}": tmp_path / "bad_utf8.yaml",
         "{recursive}": tmp_path / "recursive.yaml",
         "{folder}": tmp_path,
+        "{file}": tmp_path / "bad_utf8.yaml",
     }
     extra = [str(subs.get(e, e)) for e in extra]
     rc = train.main([*BASE, "--run-dir", str(tmp_path / "run"), "--total-timesteps", "128", *extra])
