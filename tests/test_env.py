@@ -210,7 +210,8 @@ def test_vector_env_masked_and_per_env_reset_and_disabled_autoreset():
     for i, e in enumerate(singles):
         oi, _ = e.reset(seed=seeds[i], options={"freeplay_deg": 0.3, **(per_env[i] or {})})
         np.testing.assert_array_equal(obs[i], oi)
-        assert info["scenario"][i] == e.unwrapped.scenario.to_info()
+        assert venv.unwrapped.scenarios[i] == e.unwrapped.scenario.to_info()
+        assert info["scenario"]["speed_m_s"][i] == e.unwrapped.scenario.speed and info["_scenario"][i]
     a = np.full((3, 1), 0.1, np.float32)
     for _ in range(20):  # the 20-step episode, step for step with the single envs
         obs, r, te, tr, _ = venv.step(a)
@@ -223,7 +224,7 @@ def test_vector_env_masked_and_per_env_reset_and_disabled_autoreset():
     assert tr.all() and (r != 0).all()
     X1 = venv.unwrapped.states.copy()
     obs2, info2 = venv.reset(options={"reset_mask": np.array([False, True, False])})
-    assert info2["scenario"][0] is None and info2["scenario"][1] is not None
+    np.testing.assert_array_equal(info2["_scenario"], [False, True, False])  # Gymnasium's vector layout
     np.testing.assert_array_equal(venv.unwrapped.states[[0, 2]], X1[[0, 2]])
     np.testing.assert_array_equal(obs2[[0, 2]], obs[[0, 2]])
     with pytest.raises(ParameterError, match="reset_mask"):
@@ -231,7 +232,7 @@ def test_vector_env_masked_and_per_env_reset_and_disabled_autoreset():
     with pytest.raises(ParameterError, match="per_env"):
         venv.reset(options={"per_env": [{}]})
     with pytest.raises(ParameterError, match="autoreset_mode"):
-        FinFlutterVectorEnv(2, autoreset_mode=AutoresetMode.SAME_STEP)
+        FinFlutterVectorEnv(2, autoreset_mode="SometimesStep")
     venv.close()
 
 

@@ -59,8 +59,8 @@ def _pinned_reset(venv, cases: list[dict]) -> tuple[np.ndarray, list[dict]]:
     options=...)`` would (the vector env's per-env reset options).
     """
     per_env = [{k: v for k, v in c.items() if k not in CASE_BOOKKEEPING} for c in cases]
-    obs, info = venv.reset(seed=[int(c["seed"]) for c in cases], options={"per_env": per_env})
-    return obs, info["scenario"]
+    obs, _ = venv.reset(seed=[int(c["seed"]) for c in cases], options={"per_env": per_env})
+    return obs, venv.scenarios
 
 
 def rollout(controller: Controller, cases: list[dict], protocol: Protocol, guidance: bool = False) -> Rollout:

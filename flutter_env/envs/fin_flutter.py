@@ -157,6 +157,11 @@ class FinFlutterEnv(gym.Env):
         self._arr = core.ScenarioArrays.empty(1, self._n_steps)
         self._cmd, self._prev, self._pf, self._a2 = (np.zeros(1) for _ in range(4))
 
+    @property
+    def dt(self) -> float:
+        """Control step [s] (``cfg.control_dt``): the time one :meth:`step` advances."""
+        return self.cfg.control_dt
+
     def _stepper_for(self, sc: Scenario):
         from flutter_env.sim.fast import FastStepper, trajectory_params
 

@@ -5,13 +5,24 @@ compiled call per control step (:class:`~flutter_env.sim.batch.BatchStepper`) an
 computes observations and rewards with the same vectorised code as the single env
 (:mod:`flutter_env.envs.core`). Sub-environment ``i`` reset with seed ``s`` draws its
 scenarios from the same generator as ``FinFlutterEnv`` reset with seed ``s + i``, so
-the two match step for step. Autoreset follows Gymnasium's ``NEXT_STEP`` mode by
-default: the step after an episode ends resets that sub-environment (its action is
-ignored, reward 0). With ``autoreset_mode=AutoresetMode.DISABLED`` :meth:`step` never
-resets; the caller resets finished sub-environments with
-``reset(options={"reset_mask": mask})`` (Gymnasium's convention), which is how
-:class:`~flutter_env.envs.sb3.SB3VecEnv` (Stable-Baselines3, same-step autoreset) and
-the evaluation protocol drive it.
+the two match step for step (``SyncVectorEnv`` of the single env, in every autoreset mode).
+
+Autoreset (``autoreset_mode``, a ``make_vec`` kwarg, stated in ``metadata["autoreset_mode"]``),
+as Gymnasium defines it (https://farama.org/Vector-Autoreset-Mode):
+
+* ``NEXT_STEP`` (default): the step after an episode ends resets that sub-environment (its
+  action is ignored, reward 0, its info is the reset info);
+* ``SAME_STEP``: the step that ends an episode resets it at once and returns the new
+  episode's first observation; the last one is in ``info["final_obs"]``, that step's info
+  in ``info["final_info"]`` (what CleanRL-style loops and SB3 read);
+* ``DISABLED``: :meth:`step` never resets; the caller resets finished sub-environments with
+  ``reset(options={"reset_mask": mask})`` (how the evaluation protocol drives it).
+
+Info is in Gymnasium's vector layout (:mod:`flutter_env.envs.vector_info`): the single env's
+keys (``reward_terms`` {lco, friction, effort, tracking}, ``friction_power_w``,
+``friction_energy_j``, ``fin_angle_deg``, ``command_deg``, ``voltage_aug_v``,
+``n_clipped_actions``, ``t``, ``termination_reason``; ``scenario`` on a reset), each an
+array over the sub-envs with its ``_key`` mask, and the same values.
 
 Public API beyond Gymnasium's ``VectorEnv``:
 
@@ -22,10 +33,12 @@ Public API beyond Gymnasium's ``VectorEnv``:
   others keep their episode) and ``"per_env"`` (a list of ``num_envs`` dicts or ``None``:
   pinned values of each sub-env, over the shared ones). Sub-env ``i`` reset with seed
   ``s`` and options ``o`` is exactly ``FinFlutterEnv.reset(seed=s, options=o)``.
+* :attr:`dt` (the control step [s], as on the single env) and ``render_mode``
+  (``"rgb_array"``: :meth:`render` gives one frame per sub-env among the first
+  :data:`RENDER_ENVS`).
 * :attr:`states` (the physical state of each sub-env, SI), :attr:`command` (the guidance
   command δ_cmd [rad] each sub-env applies at its next step) and :attr:`scenarios` (each
-  sub-env's episode scenario, as in the reset info, where a sub-env not reset by a masked
-  reset has ``None``).
+  sub-env's episode scenario, ``Scenario.to_info()`` as in the single env's reset info).
 
 ``gymnasium.make_vec("flutter_env/FinFlutter-LightFriction-v0", num_envs=1024,
 vectorization_mode="vector_entry_point")``.
@@ -41,7 +54,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from flutter_env.envs import core
+from flutter_env.envs import core, vector_info
 from flutter_env.envs.config import FinFlutterConfig, make_config
 from flutter_env.envs.fin_flutter import (
     action_batch,
@@ -53,7 +66,9 @@ from flutter_env.envs.fin_flutter import (
 from flutter_env.envs.scenario import draw_scenario
 from flutter_env.errors import ParameterError
 
-AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED)
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
+#: sub-envs whose traces are kept for render() (the first ones)
+RENDER_ENVS = 4
 
 REWARD_KEYS = ("lco", "friction", "effort", "tracking")
 
@@ -61,13 +76,17 @@ REWARD_KEYS = ("lco", "friction", "effort", "tracking")
 class FinFlutterVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`~flutter_env.envs.fin_flutter.FinFlutterEnv`, batched."""
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, num_envs: int = 1, config: FinFlutterConfig | dict | None = None, *,
-                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **overrides):
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 render_mode: str | None = None, **overrides):
         overrides.pop("max_episode_steps", None)
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ParameterError(f"num_envs must be an integer >= 1 (got {num_envs!r})")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ParameterError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
+        self.render_mode = render_mode
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.cfg = make_config(config, **overrides)
@@ -92,6 +111,12 @@ class FinFlutterVectorEnv(VectorEnv):
         self._autoreset = np.zeros(N, bool)
         self._skip_noise = np.zeros(N, bool)
         self._scenarios = [None] * N
+        self._history: list[list[np.ndarray]] = [[] for _ in range(min(N, RENDER_ENVS))]
+
+    @property
+    def dt(self) -> float:
+        """Control step [s] (``cfg.control_dt``), as ``FinFlutterEnv.dt``."""
+        return self.cfg.control_dt
 
     # ------------------------------------------------------------ internals
     def _batch(self):
@@ -146,6 +171,35 @@ class FinFlutterVectorEnv(VectorEnv):
         cmd0 = a.command[idx, 0]
         for _ in range(self.cfg.frame_stack):
             self._push(idx, X, cmd0)
+        if self.render_mode is not None:
+            for i in idx[idx < len(self._history)]:
+                self._history[i] = []
+            self._record(np.zeros(self.num_envs))
+
+    def _record(self, u_aug: np.ndarray) -> None:
+        """Keep the render traces of the first sub-envs (as ``FinFlutterEnv._record``)."""
+        X, ix = self._stepper.states, self._ix
+        for i, hist in enumerate(self._history):
+            k = min(self._k[i], self._n_steps - 1)
+            hist.append(np.array([self._k[i] * self.cfg.control_dt, math.degrees(X[i, ix.d]),
+                                  math.degrees(self._arr.command[i, k]), math.degrees(X[i, ix.ys]),
+                                  X[i, ix.i], u_aug[i]]))
+            if len(hist) > 1000:
+                hist.pop(0)
+
+    def render(self):
+        """``rgb_array`` frames of the first :data:`RENDER_ENVS` sub-envs (a tuple), or None."""
+        if self.render_mode != "rgb_array" or self._stepper is None:
+            return None
+        from flutter_env.envs.render import render_frame
+
+        return tuple(render_frame(np.array(h) if h else np.zeros((1, 6)), self._scenarios[i])
+                     for i, h in enumerate(self._history))
+
+    def _reset_info(self, idx: np.ndarray) -> dict:
+        """The vector reset info of sub-envs ``idx`` (``scenario``, as the single env's reset info)."""
+        return vector_info.from_dicts([{"scenario": self._scenarios[i].to_info()} for i in idx],
+                                      self.num_envs, idx)
 
     def _obs(self, X: np.ndarray) -> np.ndarray:
         return core.observation(self._frames, X, self._ix, self.cfg)
@@ -195,9 +249,7 @@ class FinFlutterVectorEnv(VectorEnv):
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         self._reset_indices(idx, opts, per_env)
         self._autoreset[idx] = False
-        # the reset info names the scenario of each sub-env reset now (None for the others)
-        scen = [s.to_info() if m else None for s, m in zip(self._scenarios, mask, strict=True)]
-        return self._obs(self._stepper.states), {"scenario": scen}
+        return self._obs(self._stepper.states), self._reset_info(idx)
 
     @property
     def states(self) -> np.ndarray:
@@ -217,7 +269,7 @@ class FinFlutterVectorEnv(VectorEnv):
         return [s.to_info() for s in self._scenarios]
 
     def _advance(self, actions: np.ndarray):
-        """One control step of every env, without autoreset: (obs, reward, term, trunc, info)."""
+        """One control step of every env, without autoreset: (obs, reward, term, trunc, values)."""
         cfg, a_arr, N = self.cfg, self._arr, self.num_envs
         acts = action_batch(actions, N)
         act = acts[:, 0]
@@ -247,39 +299,64 @@ class FinFlutterVectorEnv(VectorEnv):
         truncated = ~terminated & (self._k >= self._n_steps)
         self._prev = act.copy()
         self._push(rows, Xc, a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)])
-        info = {f"reward_{k}": terms[k] for k in REWARD_KEYS}
-        info.update(friction_power_w=p_f, friction_energy_j=self._energy.copy(),
-                    fin_angle_deg=np.degrees(Xc[:, self._ix.d]), n_clipped_actions=self._n_clipped.copy())
+        if self.render_mode is not None:
+            self._record(u_aug)
+        vals = {"reward_terms": {k: terms[k] for k in REWARD_KEYS}, "friction_power_w": p_f,
+                "friction_energy_j": self._energy.copy(), "fin_angle_deg": np.degrees(Xc[:, self._ix.d]),
+                "command_deg": np.degrees(cmd), "voltage_aug_v": np.asarray(u_aug, np.float64).copy(),
+                "n_clipped_actions": self._n_clipped.copy(), "t": bs.t.copy()}
         done = terminated | truncated
+        reasons = None
         if done.any():
-            reasons = np.full(N, "", dtype=object)
+            reasons = np.full(N, None, dtype=object)
             t_div = bs.t_diverged
             for i in np.flatnonzero(done):
                 reasons[i] = ("time limit" if truncated[i] else
                               termination_reason(cfg, bool(finite[i]), float(t_div[i]) if math.isfinite(
                                   t_div[i]) else float(bs.t[i])))
-            info["termination_reason"] = reasons
-            info["_termination_reason"] = done.copy()
+        info = _StepValues(vals, reasons)
         return self._obs(Xc), reward.astype(np.float64), terminated, truncated, info
 
     def step(self, actions):
         if self._stepper is None:
             raise RuntimeError("call reset() before step()")
-        if self.autoreset_mode == AutoresetMode.DISABLED:
-            return self._advance(actions)
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED:
+            obs, reward, term, trunc, vals = self._advance(actions)
+            return obs, reward, term, trunc, vals.info(np.ones(self.num_envs, bool))
+        if mode == AutoresetMode.SAME_STEP:
+            return self._step_same(actions)
         was = self._autoreset.copy()
         self._skip_noise[:] = was
-        obs, reward, term, trunc, info = self._advance(actions)
+        obs, reward, term, trunc, vals = self._advance(actions)
         self._skip_noise[:] = False
-        if was.any():  # NEXT_STEP autoreset: these envs start a new episode instead
+        if not was.any():
+            info = vals.info(np.ones(self.num_envs, bool))
+        else:  # NEXT_STEP autoreset: these envs start a new episode instead
             idx = np.flatnonzero(was)
             self._reset_indices(idx)
             obs = self._obs(self._stepper.states)
             reward[idx], term[idx], trunc[idx] = 0.0, False, False
-            if "_termination_reason" in info:
-                info["_termination_reason"][idx] = False
+            info = vector_info.merge(vals.info(~was), self._reset_info(idx))
         self._autoreset = term | trunc
         return obs, reward, term, trunc, info
+
+    def _step_same(self, actions):
+        """SAME_STEP autoreset: finished sub-envs reset now; their last obs/info in final_obs/final_info."""
+        obs, reward, term, trunc, vals = self._advance(actions)
+        done = term | trunc
+        if not done.any():
+            return obs, reward, term, trunc, vals.info(np.ones(self.num_envs, bool))
+        idx = np.flatnonzero(done)
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for i in idx:
+            final_obs[i] = obs[i].copy()
+        final = {"final_obs": final_obs, "_final_obs": done.copy(), "final_info": vals.copy().info(done),
+                 "_final_info": done.copy()}
+        self._reset_indices(idx)
+        obs = self._obs(self._stepper.states)
+        info = vector_info.merge(vals.info(~done), self._reset_info(idx))
+        return obs, reward, term, trunc, {**final, **info}
 
     def close_extras(self, **kwargs):
         self._stepper = None
@@ -292,8 +369,32 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
         m = None
     if m not in AUTORESET_MODES:
         raise ParameterError(f"autoreset_mode must be one of {[x.value for x in AUTORESET_MODES]} "
-                             f"(got {mode!r}; SB3VecEnv gives same-step autoreset)")
+                             f"(got {mode!r})")
     return m
+
+
+class _StepValues:
+    """One step's info values of every sub-env, made into the vector layout under a mask."""
+
+    def __init__(self, vals: dict, reasons: np.ndarray | None):
+        self.vals, self.reasons = vals, reasons
+
+    def copy(self) -> _StepValues:
+        vals = {k: ({kk: vv.copy() for kk, vv in v.items()} if isinstance(v, dict) else v.copy())
+                for k, v in self.vals.items()}
+        return _StepValues(vals, None if self.reasons is None else self.reasons.copy())
+
+    def info(self, mask: np.ndarray) -> dict:
+        info = vector_info.masked(self.vals, mask)
+        if self.reasons is not None:
+            ended = mask & (self.reasons != None)  # noqa: E711 — elementwise on an object array
+            if ended.any():
+                self.reasons[~ended] = None
+                info["termination_reason"], info["_termination_reason"] = self.reasons, ended
+        return info
+
+    def __getitem__(self, key):  # the unmasked arrays, for callers of _advance
+        return self.vals[key]
 
 
 class _Subset:

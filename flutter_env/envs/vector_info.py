@@ -1,0 +1,89 @@
+"""Gymnasium's vector ``info`` layout, built from arrays (no per-env Python loop on a step).
+
+Gymnasium's vector envs (``SyncVectorEnv._add_info``) batch the single env's info dicts:
+every key holds an array over the sub-envs, paired with a bool mask ``_key`` saying which
+sub-envs reported it; a nested dict (``reward_terms``, ``scenario``, ``final_info``) is
+batched recursively; ``final_obs`` is an object array of observations. Entries whose mask
+is false hold zeros (``None`` in object arrays), as in ``SyncVectorEnv``.
+:class:`~flutter_env.envs.vector.FinFlutterVectorEnv` writes the same layout and values,
+so Gymnasium's vector wrappers (``DictInfoToList``, ``RecordEpisodeStatistics``…) and
+clients that read ``final_info`` work on it unchanged.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def masked(values: dict, mask: np.ndarray) -> dict:
+    """``values`` (arrays over the sub-envs, nested dicts allowed) in the vector layout under ``mask``.
+
+    The arrays are used as they are (callers pass fresh ones); entries outside ``mask`` are
+    cleared to 0 / ``None`` so that they carry nothing from an ignored step.
+    """
+    out: dict = {}
+    if not mask.any():  # no sub-env reports these keys: absent, as in SyncVectorEnv
+        return out
+    off = None if mask.all() else ~mask
+    for key, v in values.items():
+        if isinstance(v, dict):
+            out[key] = masked(v, mask)
+        else:
+            if off is not None:
+                v[off] = None if v.dtype == object else 0
+            out[key] = v
+        out[f"_{key}"] = mask.copy()
+    return out
+
+
+def merge(a: dict, b: dict) -> dict:
+    """Two vector infos with disjoint masks in one (keys of both; masks or-ed, values where set)."""
+    out = dict(a)
+    for key, v in b.items():
+        if key.startswith("_") or key not in out:
+            continue
+        if isinstance(v, dict):
+            out[key] = merge(out[key], v)
+        else:
+            m = b[f"_{key}"]
+            arr = out[key].copy()
+            arr[m] = v[m]
+            out[key] = arr
+    for key, v in b.items():
+        if key not in a:
+            out[key] = v
+        elif key.startswith("_"):
+            out[key] = a[key] | v
+    return out
+
+
+def column(values: list, n: int, idx: np.ndarray, like) -> np.ndarray:
+    """An ``(n,)`` array holding ``values`` at rows ``idx``; its dtype as ``_add_info`` picks for ``like``."""
+    if type(like) in (int, float, bool) or isinstance(like, np.number):
+        arr = np.zeros(n, dtype=type(like))
+    else:
+        arr = np.full(n, None, dtype=object)
+    arr[idx] = values
+    return arr
+
+
+def from_dicts(dicts: list[dict], n: int, idx: np.ndarray) -> dict:
+    """The vector info of the per-env dicts ``dicts`` (same keys) of sub-envs ``idx``."""
+    if not len(idx):
+        return {}
+    first = dicts[0]
+    vals: dict = {}
+    for key, v in first.items():
+        col = [d[key] for d in dicts]
+        vals[key] = (from_dicts(col, n, idx) if isinstance(v, dict) else column(col, n, idx, v))
+    mask = np.zeros(n, bool)
+    mask[idx] = True
+    return _masks_only(vals, mask)
+
+
+def _masks_only(vals: dict, mask: np.ndarray) -> dict:
+    out: dict = {}
+    for key, v in vals.items():
+        out[key] = v
+        out[f"_{key}"] = mask.copy()
+    return out
