@@ -231,14 +231,23 @@ def _resolve(args: Args, raw: dict) -> dict:
 
 
 # ----------------------------------------------------------------------------- building blocks
-def make_env(cfg: dict, n_envs: int, seed: int, run_dir: Path | None = None, monitor_name: str = "train"):
-    """SB3 VecEnv over the batched env (+ VecMonitor logs in run_dir/monitor)."""
+def make_env(cfg: dict, n_envs: int, seed: int, run_dir: Path | None = None, monitor_name: str = "train",
+             score_unshaped: bool = False):
+    """SB3 VecEnv over the batched env (+ VecMonitor logs in run_dir/monitor).
+
+    ``score_unshaped`` (the evaluation env): VecMonitor, hence ``evaluate_policy`` and the
+    best-model choice, sums the env's weighted reward (``info["reward_unshaped"]`` of a shaped
+    env such as the benchmark id), as runs of the pre-0.13 configs did (their transform sat
+    above the VecMonitor), so that the same config picks the same best model.
+    """
     from stable_baselines3.common.vec_env import VecMonitor
 
     from flutter_env.envs.sb3 import SB3VecEnv
 
     venv = SB3VecEnv(cfg["env_id"], n_envs, **cfg["env_kwargs"])
     venv.seed(seed)
+    if score_unshaped and venv.venv.cfg.shaping.mode != "none":
+        venv = UnshapedReward(venv)
     fname = None
     if run_dir is not None:
         (run_dir / "monitor").mkdir(parents=True, exist_ok=True)
@@ -246,8 +255,29 @@ def make_env(cfg: dict, n_envs: int, seed: int, run_dir: Path | None = None, mon
     return VecMonitor(venv, filename=fname, info_keywords=("friction_energy_j",))
 
 
+def UnshapedReward(venv):  # noqa: N802 — lazy SB3 import
+    """``venv`` with each step's reward replaced by the env's weighted one, ``info["reward_unshaped"]``."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class _UnshapedReward(VecEnvWrapper):
+        def reset(self):
+            return self.venv.reset()
+
+        def step_wait(self):
+            obs, _rew, done, infos = self.venv.step_wait()
+            rew = np.array([inf["reward_unshaped"] for inf in infos], dtype=np.float32)
+            return obs, rew, done, infos
+
+    return _UnshapedReward(venv)
+
+
 def shaped(venv, cfg: dict):
-    """Wrap ``venv`` with the config's ``reward_shaping`` (none when absent or ``mode: none``)."""
+    """Wrap ``venv`` with the config's ``reward_shaping`` (none when absent or ``mode: none``).
+
+    The pre-0.13 form of the configs (``configs/ppo_light_friction_legacy.yaml``); the current
+    ones use ``flutter_env/FinFlutter-Benchmark-v0``, whose env shapes its own reward
+    (``flutter_env.envs.rewards.RewardShaping``, the same arithmetic, bit for bit).
+    """
     sh = cfg.get("reward_shaping") or {}
     mode = sh.get("mode", "none")
     if mode == "none":
@@ -259,6 +289,11 @@ def shaped(venv, cfg: dict):
     from flutter_env.envs import observation, scenario_config
 
     ecfg = scenario_config(cfg["env_id"], **cfg["env_kwargs"])
+    if ecfg.shaping.mode != "none":
+        raise SystemExit(
+            f"train.py: error: {cfg['env_id']} already shapes its reward "
+            f"(shaping.mode = {ecfg.shaping.mode}); drop the config's reward_shaping section"
+        )
     # newest frame's fin rate in the raw observation, and its scale [rad/s per unit]
     rate_col = observation.column("fin_rate", ecfg.frame_stack)
     rate_unit = observation.rate_unit(ecfg.obs_angle_deg)
@@ -559,6 +594,7 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
             int(cfg["eval"]["seed"]),
             run_dir,
             f"eval{tag}",
+            score_unshaped=True,
         ),
         cfg,
     )

@@ -508,7 +508,13 @@ def load_run(run_dir: str | Path, which: str = "best", name: str | None = None,
         raise RunFolderError(f"no trained model in {run} (policy.pt / model.zip / best_*)")
     norm_obs = bool((cfg.get("normalize") or {}).get("norm_obs", False))
     stats = files["stats"] or (files["pickle"] if allow_pickle or norm_obs else None)
-    env_kwargs = cfg.get("env_kwargs", {})
+    from flutter_env.envs import env_settings
+
+    try:  # the id's own settings (the benchmark ids carry the observation/action ones), then the run's
+        env_kwargs = {**env_settings(str(cfg.get("env_id", "flutter_env/FinFlutter-LightFriction-v0"))),
+                      **cfg.get("env_kwargs", {})}
+    except KeyError:
+        raise RunFolderError(f"run config: unknown env_id {cfg.get('env_id')!r}") from None
     design = env_kwargs.get("friction", "light")
     return SB3Policy(
         model,

@@ -151,7 +151,7 @@ def make_callbacks(cfg: dict, run_dir: Path, eval_env, n_envs: int, progress: bo
                 deterministic=True,
                 return_episode_rewards=True,
             )
-            mean = float(np.mean(rewards))
+            mean = float(np.mean(np.asarray(rewards, float)))  # as EvalLog stores them (float64)
             with contextlib.suppress(AttributeError):  # no logger before the first learn()
                 self.logger.record("eval/mean_reward", mean)
             if self.log.add(n, rewards, lengths):

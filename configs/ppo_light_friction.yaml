@@ -9,7 +9,7 @@
 # overridden on the command line: --set hyperparams.learning_rate=1e-4,
 # --set env_kwargs.reward.lco=2, --set n_timesteps=500000.
 algo: ppo
-env_id: flutter_env/FinFlutter-LightFriction-v0
+env_id: flutter_env/FinFlutter-Benchmark-v0
 seed: 0
 
 budget:
@@ -20,7 +20,7 @@ budget:
   # reproduces a run exactly when the step budget, not the cap, ends it.
   max_train_minutes: 12.5
 
-flutter_env/FinFlutter-LightFriction-v0:
+flutter_env/FinFlutter-Benchmark-v0:
   ppo:
     n_timesteps: 1.6e7
     n_envs: 64
@@ -73,34 +73,18 @@ flutter_env/FinFlutter-LightFriction-v0:
     action_noise: {type: normal, sigma: 0.1}
     policy_kwargs: {net_arch: [128, 128]}
 
-env_kwargs:
-  friction: light           # the light sheet (F_c, F_s x0.1) the agent flies with
-  action_mode: voltage
-  max_voltage: 28.0         # action +-1 = +-28 V added to the PID output (the supply; as the LQG baseline)
-  frame_stack: 3            # the last 3 frames (3 ms) of the 9 observation entries
-  obs_angle_deg: 0.2        # observed angles in units of 0.2 deg (rates: 0.2 deg at 50 Hz), clipped at 10:
-                            # freeplay-sized motions are O(1) inputs (no running normalisation needed)
-  sensor_noise_deg: 0.005   # as in the evaluation protocol
-  episode_duration: 1.0
-  reward:                   # env reward weights (flutter_env/envs/rewards.py)
-    lco: 0.05               # (δ - δ_cmd)²/e²: kept small, it also charges the fin for resting at ±e
-    friction: 0.1           # P_f / 1 W
-    effort: 0.01
-    tracking: 0.05
-    divergence_penalty: 100.0
-  randomize:
-    speed: {dist: uniform, low: 600.0, high: 1050.0}
-    delta0_deg: {dist: choice, values: [0.5, 1.0, 2.0]}
-    freeplay_deg: {dist: uniform, low: 0.1, high: 0.5}
-    guidance: {dist: choice, values: [hold, hold, hold, steps]}
+env_kwargs: {}              # the task is the id (flutter_env/envs/benchmark.py): observation (3 frames,
+                            # 0.2 deg units, 0.005 deg noise), +-28 V action, the bounded shaped reward with
+                            # its fin-rate term, speeds 600-1050 m/s. Any FinFlutterConfig field set here
+                            # overrides the id's (e.g. --set env_kwargs.reward.friction=1.0 changes that
+                            # weight only). Before 0.13 these settings were written out here on
+                            # FinFlutter-LightFriction-v0, with a `reward_shaping` transform inside
+                            # train.py: configs/ppo_light_friction_legacy.yaml keeps that form, and the
+                            # two give the same observations and rewards bit for bit
+                            # (tests/test_benchmark_task.py).
 
-reward_shaping:             # training only (train.py ShapedCost); VecMonitor logs the env's own reward
-  mode: bounded             # per step 1/(1 + cost) in (0, 1]: divergence forfeits the rest of the episode
-  fin_rate_weight: 1.0      # + (δ̇/δ̇_ref)² in the cost, δ̇_ref = a 0.2° oscillation at 55 Hz
-  fin_rate_ref_deg: 0.2
-  fin_rate_ref_hz: 55.0
-
-eval:                       # evaluation during training (EvalCallback, deterministic, seeded scenarios)
+eval:                       # evaluation during training (deterministic, seeded scenarios), scored by the
+                            # env's weighted reward (info["reward_unshaped"]), as before 0.13
   freq_steps: 250000
   n_episodes: 32
   seed: 12345

@@ -80,14 +80,18 @@ def test_configs_resolve(path):
     assert cfg["n_timesteps"] > 0 and cfg["seed"] == raw["seed"]
     from flutter_env.envs import scenario_config
 
-    scenario_config(cfg["env_id"], **cfg["env_kwargs"])  # valid env kwargs
+    ecfg = scenario_config(cfg["env_id"], **cfg["env_kwargs"])  # valid env kwargs
+    assert ecfg.reward.lco == 2 and ecfg.reward.friction == 0.1  # a partial reward override (0.13)
     train.build_hyperparams(cfg)
 
 
 def test_default_config_serves_every_algo():
     for algo in train.ALGOS:
         cfg = train.resolve_config(train.parse_args(["--algo", algo]))
-        assert cfg["algo"] == algo and cfg["env_kwargs"]["friction"] == "light"
+        from flutter_env.envs import scenario_config
+
+        # since 0.13 the task is the id's (flutter_env/FinFlutter-Benchmark-v0), not env_kwargs
+        assert cfg["algo"] == algo and scenario_config(cfg["env_id"], **cfg["env_kwargs"]).friction == "light"
         train.build_hyperparams(cfg)
     assert str(train.default_run_dir(cfg)) == "runs/ppo_light_friction_td3_s0"
     cfg = train.resolve_config(train.parse_args([]))

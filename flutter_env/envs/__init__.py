@@ -8,13 +8,22 @@ Ids (namespace ``flutter_env``), all of :class:`FinFlutterEnv` with different co
 * ``FinFlutter-LightFriction-v0`` — e = 0.2°, light sheet (F_c, F_s ×0.1), 850 m/s:
   the main task, suppress the LCO while losing little power in friction;
 * ``FinFlutter-Randomized-v0``    — the light-friction task over 700–950 m/s, δ0 ∈
-  {0.5, 1, 2}°, e ∈ [0.1, 0.5]°, each LuGre parameter ×0.1–×10, guidance profiles.
+  {0.5, 1, 2}°, e ∈ [0.1, 0.5]°, each LuGre parameter ×0.1–×10, guidance profiles;
+* ``FinFlutter-Benchmark-v0``     — the benchmark task, exactly what ``train.py`` trains
+  (observation, ±28 V action, shaped reward, 600–1050 m/s), with its evaluation and
+  randomised variants ``FinFlutter-BenchmarkEval-v0`` and ``FinFlutter-BenchmarkRandomized-v0``
+  (:mod:`flutter_env.envs.benchmark`).
+
+Remote workers (RLlib, SubprocVecEnv under spawn) that have not imported this package make
+an id as ``"flutter_env.envs:flutter_env/FinFlutter-Benchmark-v0"`` (Gymnasium imports the
+module before the lookup).
 """
 
 from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
+from flutter_env.envs.benchmark import BENCHMARKS
 from flutter_env.envs.config import FinFlutterConfig, make_config
 from flutter_env.envs.fin_flutter import FinFlutterEnv
 
@@ -34,12 +43,20 @@ SCENARIOS: dict[str, dict] = {
         },
     },
 }
+SCENARIOS.update(BENCHMARKS)
 NAMESPACE = "flutter_env"
 
 
 def env_ids() -> list[str]:
     """The registered ids."""
     return [f"{NAMESPACE}/{name}" for name in SCENARIOS]
+
+
+def env_settings(env_id: str) -> dict:
+    """The config mapping a registered id (``namespace/`` optional) is made with (a copy)."""
+    import copy
+
+    return copy.deepcopy(SCENARIOS[env_id.split("/")[-1]])
 
 
 def scenario_config(env_id: str, **overrides) -> FinFlutterConfig:
@@ -55,4 +72,5 @@ for _name, _cfg in SCENARIOS.items():
                  kwargs={"config": _cfg}, max_episode_steps=None,
                  vector_entry_point="flutter_env.envs.vector:FinFlutterVectorEnv")
 
-__all__ = ["FinFlutterConfig", "FinFlutterEnv", "SCENARIOS", "env_ids", "make_config", "scenario_config"]
+__all__ = ["FinFlutterConfig", "FinFlutterEnv", "SCENARIOS", "env_ids", "env_settings", "make_config",
+           "scenario_config"]

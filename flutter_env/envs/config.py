@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields, replace
 from flutter_env.envs.designs import friction_design
 from flutter_env.envs.guidance import PROFILES
 from flutter_env.envs.randomization import LIMITS, parse_spec
-from flutter_env.envs.rewards import RewardWeights
+from flutter_env.envs.rewards import RewardShaping, RewardWeights
 from flutter_env.errors import ParameterError, check_positive, check_range
 from flutter_env.model._fields import param, param_factory
 
@@ -53,6 +53,8 @@ class FinFlutterConfig:
     obs_clip: float = param(10.0, "-", "normalised observations are clipped to ±obs_clip")
     speed_max: float = param(1200.0, "m/s", "speed normalising the flight-speed observation")
     reward: RewardWeights = param_factory(RewardWeights, "-", "reward weights")
+    shaping: RewardShaping = param_factory(RewardShaping, "-", "training-reward shaping (off by default; "
+                                           "flutter_env.envs.rewards)")
     params: dict = param_factory(dict, "-", "model overrides by dotted path, e.g. {'pid.kp': 1000}")
 
     def __post_init__(self) -> None:
@@ -85,6 +87,8 @@ class FinFlutterConfig:
         check_positive("speed_max", self.speed_max)
         if not isinstance(self.reward, RewardWeights):
             raise ParameterError("reward must be a RewardWeights (or a mapping when built by make_config)")
+        if not isinstance(self.shaping, RewardShaping):
+            raise ParameterError("shaping must be a RewardShaping (or a mapping when built by make_config)")
         if not isinstance(self.params, dict):
             raise ParameterError("params must be a mapping of dotted parameter paths to values")
 
@@ -100,23 +104,33 @@ class FinFlutterConfig:
 
 
 def make_config(config: FinFlutterConfig | dict | None = None, **overrides) -> FinFlutterConfig:
-    """A config from a dataclass, a mapping (YAML-like, ``reward`` as a mapping) and keywords."""
+    """A config from a dataclass, a mapping (YAML-like, ``reward`` / ``shaping`` as mappings) and keywords.
+
+    A ``reward`` or ``shaping`` mapping in the keywords updates the one of a mapping ``config``
+    key by key (``scenario_config(id, reward={"friction": 1.0})`` keeps the id's other weights).
+    """
     if isinstance(config, FinFlutterConfig):
         base = config
         data: dict = {}
     else:
         base = FinFlutterConfig()
         data = dict(config or {})
-    data.update(overrides)
+    for key, value in overrides.items():
+        # a partial reward / shaping mapping updates the config's own, it does not replace it
+        if key in ("reward", "shaping") and isinstance(value, dict) and isinstance(data.get(key), dict):
+            data[key] = {**data[key], **value}
+        else:
+            data[key] = value
     names = {f.name for f in fields(FinFlutterConfig)}
     unknown = set(data) - names
     if unknown:
         raise ParameterError(f"unknown env config keys {sorted(unknown)} (valid: {', '.join(sorted(names))})")
-    if isinstance(data.get("reward"), dict):
-        rw = data["reward"]
-        rnames = {f.name for f in fields(RewardWeights)}
-        bad = set(rw) - rnames
-        if bad:
-            raise ParameterError(f"unknown reward keys {sorted(bad)} (valid: {', '.join(sorted(rnames))})")
-        data["reward"] = replace(base.reward, **rw)
+    for key, cls in (("reward", RewardWeights), ("shaping", RewardShaping)):
+        if isinstance(data.get(key), dict):
+            sub = data[key]
+            rnames = {f.name for f in fields(cls)}
+            bad = set(sub) - rnames
+            if bad:
+                raise ParameterError(f"unknown {key} keys {sorted(bad)} (valid: {', '.join(sorted(rnames))})")
+            data[key] = replace(getattr(base, key), **sub)
     return replace(base, **data)

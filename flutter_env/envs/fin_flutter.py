@@ -17,8 +17,9 @@ from gymnasium import spaces
 from flutter_env.config import set_parameter
 from flutter_env.envs import core
 from flutter_env.envs.config import FinFlutterConfig, make_config
-from flutter_env.envs.observation import FRAME_NAMES
+from flutter_env.envs.observation import FRAME_NAMES, column, rate_unit
 from flutter_env.envs.randomization import check_draws, parse_spec
+from flutter_env.envs.rewards import shaped_reward
 from flutter_env.envs.scenario import Scenario, draw_scenario
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import FinActuatorSystem
@@ -75,6 +76,14 @@ def action_value(a: float, clip: bool) -> tuple[float, bool]:
     return a, False
 
 
+def shape(cfg: FinFlutterConfig, reward: np.ndarray, obs: np.ndarray, terminated: np.ndarray,
+          truncated: np.ndarray, steps_taken: np.ndarray) -> np.ndarray:
+    """The config's shaped reward (:func:`~flutter_env.envs.rewards.shaped_reward`) of ``N`` envs,
+    from the step's own observations ``obs`` ``(N, n_obs)``."""
+    return shaped_reward(reward, obs[:, column("fin_rate", cfg.frame_stack)], rate_unit(cfg.obs_angle_deg),
+                         terminated, truncated, steps_taken, cfg.n_steps, cfg.shaping)
+
+
 def termination_reason(cfg: FinFlutterConfig, finite: bool, t_div: float) -> str:
     if finite:
         return f"diverged: |fin angle| > {cfg.delta_limit_deg:g} deg at t = {t_div:.4f} s"
@@ -116,7 +125,10 @@ class FinFlutterEnv(gym.Env):
     w_tracking·((y_s-δ_cmd)/δ_ref)²)`` per step (δ_ref = max(e, ``reference_angle_min_deg``),
     or ``reference_angle_deg`` when e = 0, see :mod:`flutter_env.envs.rewards`; P_f the power
     dissipated in the friction sheet, trapezoidal mean over the step), and
-    ``-divergence_penalty`` on divergence. Each term is in ``info["reward_terms"]``.
+    ``-divergence_penalty`` on divergence. Each term is in ``info["reward_terms"]``. With
+    ``shaping`` (the benchmark task ``FinFlutter-Benchmark-v0``) the reward is the shaped
+    training reward made from that cost (:mod:`flutter_env.envs.rewards`), the weighted one in
+    ``info["reward_unshaped"]``.
 
     ## Starting State
     Actuator at rest at zero, fin deflected by ``delta0``, bristles relaxed; scenario
@@ -132,7 +144,9 @@ class FinFlutterEnv(gym.Env):
     render_mode=None, **overrides)``: ``config`` a :class:`FinFlutterConfig` or a
     mapping, ``overrides`` any config field.
     ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``
-    gives the natively batched :class:`~flutter_env.envs.vector.FinFlutterVectorEnv`.
+    gives the natively batched :class:`~flutter_env.envs.vector.FinFlutterVectorEnv`
+    (``autoreset_mode`` NEXT_STEP | SAME_STEP | DISABLED, ``render_mode``). :attr:`dt` is the
+    control step [s].
 
     ## Version History
     * v0: first version.
@@ -257,6 +271,10 @@ class FinFlutterEnv(gym.Env):
         self._done = terminated or truncated
         self._prev_action = a
         obs = self._push_frame(X, float(sc.command[min(self._k, self._n_steps - 1)]))
+        if cfg.shaping.mode != "none":
+            info["reward_unshaped"] = reward
+            reward = float(shape(cfg, np.array([reward]), obs[None, :], np.array([terminated]),
+                                 np.array([truncated]), np.array([self._k]))[0])
         self._record(X[0], u_aug)
         return obs, reward, terminated, truncated, info
 

@@ -18,6 +18,27 @@ The floor (default 0.05°, below every freeplay of the registered envs and confi
 cost bounded as e → 0⁺: without it a deviation of 0.2° at e = 1e-6° would cost 4·10¹⁰ per step.
  Weights live in
 :class:`RewardWeights` (config key ``reward``); the arithmetic is :func:`flutter_env.envs.core.costs`.
+
+Shaping (config key ``shaping``, :class:`RewardShaping`; off by default) turns the cost
+``c = -reward ≥ 0`` of a step into the training reward of the benchmark task
+(``FinFlutter-Benchmark-v0``, what ``train.py`` trains), in the env itself so that every
+client (SB3, RL Zoo, CleanRL, RLlib) trains the same objective::
+
+    c'        = c + w_rate·(δ̇_obs/δ̇_ref)²    δ̇_obs the newest observed fin rate, δ̇_ref = 2π·f_ref·δ_rate_ref
+    bounded:  r = 1 / (1 + c')  in (0, 1], and 0 on the step that diverges (the episode's
+              remaining steps are forfeited: no penalty spike)
+    log:      r = -log(1 + c'),  clip: r = -min(c', clip); on divergence both give
+              -divergence_step_cost·(n_steps - k + 1) instead (k the steps taken), as if the
+              fin sat at the limit to the end
+
+All three keep the order rest < bounded LCO < divergence. The fin-rate term charges fin
+*motion*, which unlike the angle term does not prefer a small oscillation about zero to
+rest against one side of the freeplay. Two details reproduce the transform ``train.py``
+applied before (``reward_shaping`` in its configs, which read SB3's float32 rewards and
+observations) bit for bit: ``c`` is rounded to float32 first, and the fin-rate term is
+not charged on the step that ends an episode (SB3 returned the next episode's first
+observation there, whose fin rate is 0: the fin is released at rest). The env's own
+weighted reward stays in ``info["reward_unshaped"]`` (and its terms in ``reward_terms``).
 """
 
 from __future__ import annotations
@@ -25,10 +46,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from flutter_env.errors import check_nonnegative, check_positive
+import numpy as np
+
+from flutter_env.errors import ParameterError, check_nonnegative, check_positive
 from flutter_env.model._fields import param
 
 TERMS = ("lco", "friction", "effort", "tracking")
+SHAPING_MODES = ("none", "bounded", "log", "clip")
 
 
 @dataclass(frozen=True)
@@ -57,3 +81,47 @@ def reference_angle(freeplay: float, weights: RewardWeights) -> float:
     if freeplay > 0:
         return max(freeplay, math.radians(weights.reference_angle_min_deg))
     return math.radians(weights.reference_angle_deg)
+
+
+@dataclass(frozen=True)
+class RewardShaping:
+    """The training reward made from the cost of a step (module docstring); ``mode: none`` = off."""
+
+    mode: str = param("none", "-", "none | bounded | log | clip")
+    fin_rate_weight: float = param(0.0, "-", "w_rate, weight of the observed fin-rate term")
+    fin_rate_ref_deg: float = param(0.2, "deg", "amplitude of the reference fin oscillation")
+    fin_rate_ref_hz: float = param(55.0, "Hz", "frequency of the reference fin oscillation")
+    clip: float = param(25.0, "-", "largest cost charged per step (mode clip)")
+    divergence_step_cost: float = param(0.0, "-", "cost per step left when the fin diverges (log, clip)")
+
+    def __post_init__(self) -> None:
+        if self.mode not in SHAPING_MODES:
+            raise ParameterError(f"shaping.mode must be one of {SHAPING_MODES} (got {self.mode!r})")
+        for name in ("fin_rate_weight", "divergence_step_cost"):
+            check_nonnegative(f"shaping.{name}", getattr(self, name))
+        for name in ("fin_rate_ref_deg", "fin_rate_ref_hz", "clip"):
+            check_positive(f"shaping.{name}", getattr(self, name))
+
+    @property
+    def fin_rate_ref(self) -> float:
+        """δ̇_ref [rad/s]: the reference oscillation's peak rate."""
+        return math.radians(self.fin_rate_ref_deg) * 2 * math.pi * self.fin_rate_ref_hz
+
+
+def shaped_reward(reward: np.ndarray, fin_rate_obs: np.ndarray, rate_unit: float, terminated: np.ndarray,
+                  truncated: np.ndarray, steps_taken: np.ndarray, n_steps: int,
+                  shaping: RewardShaping) -> np.ndarray:
+    """The shaped reward of one step of ``N`` envs (module docstring).
+
+    ``fin_rate_obs`` is the newest observed fin rate in observation units (the float32
+    observation column), ``rate_unit`` [rad/s] one unit of it.
+    """
+    c = np.maximum(-reward.astype(np.float32).astype(np.float64), 0.0)
+    if shaping.fin_rate_weight:
+        scale = rate_unit / shaping.fin_rate_ref
+        rate = np.where(terminated | truncated, 0.0, np.asarray(fin_rate_obs, np.float64) * scale)
+        c = c + shaping.fin_rate_weight * rate**2
+    if shaping.mode == "bounded":
+        return np.where(terminated, 0.0, 1.0 / (1.0 + c))
+    r = -np.log1p(c) if shaping.mode == "log" else -np.minimum(c, shaping.clip)
+    return np.where(terminated, -shaping.divergence_step_cost * (n_steps - steps_taken + 1), r)

@@ -61,6 +61,7 @@ from flutter_env.envs.fin_flutter import (
     action_value,
     build_system,
     observation_space,
+    shape,
     termination_reason,
 )
 from flutter_env.envs.scenario import draw_scenario
@@ -314,8 +315,12 @@ class FinFlutterVectorEnv(VectorEnv):
                 reasons[i] = ("time limit" if truncated[i] else
                               termination_reason(cfg, bool(finite[i]), float(t_div[i]) if math.isfinite(
                                   t_div[i]) else float(bs.t[i])))
-        info = _StepValues(vals, reasons)
-        return self._obs(Xc), reward.astype(np.float64), terminated, truncated, info
+        obs = self._obs(Xc)
+        reward = reward.astype(np.float64)
+        if cfg.shaping.mode != "none":
+            vals["reward_unshaped"] = reward
+            reward = shape(cfg, reward, obs, terminated, truncated, self._k)
+        return obs, reward, terminated, truncated, _StepValues(vals, reasons)
 
     def step(self, actions):
         if self._stepper is None:
