@@ -1,19 +1,33 @@
 """Environment throughput figures for ``flutter-env bench`` (a benchmark, not a test).
 
-Fields (all measured in this process, medians of ``repeats`` timed blocks):
+Fields (all measured in this process; rates are medians of ``repeats`` timed blocks, a
+ratio is the median over the blocks of kernel time / env time, the kernel block timed
+right before its env block so that both see the same machine load):
 
 * ``env_single_steps_per_s`` [1/s]: ``gymnasium.make("flutter_env/FinFlutter-LightFriction-v0")``
   stepped with zero actions (all default wrappers included), goal >= 20,000;
 * ``env_batched_steps_per_s`` [1/s]: the natively batched env
   (``make_vec(..., vectorization_mode="vector_entry_point")``) with ``n_envs``
   sub-environments at one flight speed, sub-env steps per second, goal >= 1,000,000;
-* ``env_batched_random_speeds_steps_per_s`` [1/s]: the same with every sub-environment at
-  its own flight speed (one matrix set per speed: memory-bound);
+* ``env_batched_kernel_steps_per_s`` [1/s]: the batched kernel alone
+  (:meth:`~flutter_env.sim.batch.BatchStepper.step`, no env bookkeeping) on the same
+  ``n_envs`` scenarios, same run; ``env_batched_kernel_ratio`` [-]: env / kernel, goal >= 0.9;
+* ``env_batched_random_speeds_steps_per_s`` [1/s]: the env with every sub-environment at
+  its own flight speed (one matrix set per speed: memory-bound), no resets in the block;
+* ``env_new_speed_steps_per_s`` [1/s]: the env whose every sub-env draws a new speed each
+  episode, episodes of ``env_new_speed_episode_steps`` steps (so each sub-env starts one
+  new episode, at a speed never seen before, in every timed block; training's 1 s
+  episodes reset 10× less often); ``env_new_speed_kernel_steps_per_s`` [1/s]: the kernel
+  alone at ``n_envs`` distinct speeds (no resets); ``env_new_speed_kernel_ratio`` [-]:
+  env / that kernel, goal >= 0.8 of ``env_batched_kernel_ratio``'s kernel figure;
+  ``env_new_speed_ms`` [ms]: the cost of one new speed, amortised over a reset of all
+  ``n_envs`` sub-envs at fresh speeds;
 * ``env_n_envs`` [-], ``env_repeats`` [-].
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 import gymnasium as gym
@@ -22,6 +36,7 @@ import numpy as np
 import flutter_env.envs  # noqa: F401
 
 ENV_ID = "flutter_env/FinFlutter-LightFriction-v0"
+SPEEDS = {"speed": {"dist": "uniform", "low": 700.0, "high": 950.0}}
 
 
 def _median_rate(fn, n_items: int, repeats: int) -> float:
@@ -33,8 +48,44 @@ def _median_rate(fn, n_items: int, repeats: int) -> float:
     return float(np.median(rates))
 
 
+def _kernel_like(venv):
+    """A bare :class:`BatchStepper` on the sub-envs' current scenarios (what the env steps)."""
+    from flutter_env.sim.batch import BatchStepper
+
+    env = venv.unwrapped
+    cfg, sc = env.cfg, env.scenarios
+    fr = {k: np.array([s[k] for s in sc]) for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "Vs")}
+    fr["enabled"] = np.array([float(s["friction_enabled"]) for s in sc])
+    bs = BatchStepper(env.system, np.array([s["speed_m_s"] for s in sc]), substep=cfg.substep,
+                      control_dt=cfg.control_dt, delta_limit=math.radians(cfg.delta_limit_deg),
+                      freeplay=np.radians([s["freeplay_deg"] for s in sc]), friction=fr)
+    bs.reset(delta0=np.radians([s["delta0_deg"] for s in sc]))
+    return bs
+
+
+def _paired(venv, n_steps: int, repeats: int, kernel=None) -> tuple[float, float, float]:
+    """(env rate, kernel rate, median kernel/env time ratio) from interleaved timed blocks."""
+    n = venv.num_envs
+    acts = np.zeros((n, 1), np.float32)
+    bs = kernel if kernel is not None else _kernel_like(venv)
+    zero = np.zeros(n)
+    t_env, t_ker = [], []
+    for _ in range(repeats + 1):  # the first pair warms caches and is dropped
+        t = time.perf_counter()
+        for _ in range(n_steps):
+            bs.step(zero, zero)
+        t_ker.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        for _ in range(n_steps):
+            venv.step(acts)
+        t_env.append(time.perf_counter() - t)
+    t_env, t_ker = np.array(t_env[1:]), np.array(t_ker[1:])
+    items = n * n_steps
+    return (float(np.median(items / t_env)), float(np.median(items / t_ker)), float(np.median(t_ker / t_env)))
+
+
 def run_env_bench(quick: bool = False) -> dict:
-    """Single and batched environment steps per second."""
+    """Single and batched environment steps per second, and the batched env against its kernel."""
     repeats = 3 if quick else 5
     env = gym.make(ENV_ID)
     env.reset(seed=0)
@@ -54,19 +105,27 @@ def run_env_bench(quick: bool = False) -> dict:
     out = {"env_single_steps_per_s": single_rate}
     n_envs = 256 if quick else 1024
     n_steps = 20 if quick else 100
-    for key, rand in (("env_batched_steps_per_s", False), ("env_batched_random_speeds_steps_per_s", True)):
-        kw = {"randomize": {"speed": {"dist": "uniform", "low": 700.0, "high": 950.0}}} if rand else {}
-        venv = gym.make_vec(ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point", **kw)
-        venv.reset(seed=0)
-        acts = np.zeros((n_envs, 1), np.float32)
-
-        def batched(venv=venv, acts=acts):
-            for _ in range(n_steps):
-                venv.step(acts)
-
-        batched()
-        out[key] = _median_rate(batched, n_envs * n_steps, repeats)
-        venv.close()
-    out["env_n_envs"] = n_envs
-    out["env_repeats"] = repeats
+    mk = dict(num_envs=n_envs, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec(ENV_ID, **mk)
+    venv.reset(seed=0)
+    rate, k_rate, ratio = _paired(venv, n_steps, repeats)
+    out.update(env_batched_steps_per_s=rate, env_batched_kernel_steps_per_s=k_rate,
+               env_batched_kernel_ratio=ratio)
+    venv.close()
+    venv = gym.make_vec(ENV_ID, randomize=SPEEDS, **mk)
+    venv.reset(seed=0)
+    out["env_batched_random_speeds_steps_per_s"] = _paired(venv, n_steps, repeats)[0]
+    venv.close()
+    # every sub-env starts one episode at a fresh speed in each block of n_steps steps
+    venv = gym.make_vec(ENV_ID, randomize=SPEEDS, episode_duration=(n_steps - 1) * 1e-3, **mk)
+    venv.reset(seed=1)
+    kernel = _kernel_like(venv)
+    rate, k_rate, ratio = _paired(venv, n_steps, repeats, kernel)
+    t = time.perf_counter()
+    venv.reset(seed=10_000)  # all n_envs sub-envs at speeds never seen
+    new_speed_ms = (time.perf_counter() - t) / n_envs * 1e3
+    venv.close()
+    out.update(env_new_speed_steps_per_s=rate, env_new_speed_kernel_steps_per_s=k_rate,
+               env_new_speed_kernel_ratio=ratio, env_new_speed_episode_steps=n_steps - 1,
+               env_new_speed_ms=new_speed_ms, env_n_envs=n_envs, env_repeats=repeats)
     return out
