@@ -141,7 +141,15 @@ class FinFlutterVectorEnv(VectorEnv):
                 nd[j] = n * self._rngs[i].standard_normal()
         return ny, nd
 
-    def _push(self, idx: np.ndarray, X: np.ndarray, cmd: np.ndarray) -> None:
+    def _push(self, idx: np.ndarray | None, X: np.ndarray, cmd: np.ndarray) -> None:
+        """Push the newest frame of sub-envs ``idx`` (None: all, without fancy-indexed copies)."""
+        if idx is None:
+            ny, nd = self._noise(np.arange(self.num_envs)) if self._arr.noise.any() else (0.0, 0.0)
+            f = core.frames(X, self._ix, cmd, self._prev, self._arr, self.cfg, ny, nd)
+            if self.cfg.frame_stack > 1:
+                self._frames[:, :-1] = self._frames[:, 1:]  # numpy buffers the overlap
+            self._frames[:, -1] = f
+            return
         sub = _Subset(self._arr, idx)
         ny, nd = self._noise(idx) if self._arr.noise[idx].any() else (0.0, 0.0)
         f = core.frames(X, self._ix, cmd, self._prev[idx], sub, self.cfg, ny, nd)
@@ -288,8 +296,11 @@ class FinFlutterVectorEnv(VectorEnv):
         bs = self._stepper
         X = bs.step(cmd_eff, u_aug)
         self._k += 1
-        finite = np.isfinite(X).all(axis=1)
-        Xc = np.where(finite[:, None], X, 0.0)
+        finite = np.isfinite(X.sum(axis=1))  # a row sums to a finite value only if all are finite
+        if not finite.all():  # (or overflowed): decide those rows exactly
+            finite[~finite] = np.isfinite(X[~finite]).all(axis=1)
+        all_finite = bool(finite.all())
+        Xc = X if all_finite else np.where(finite[:, None], X, 0.0)  # not written to below
         p1 = core.friction_power(Xc[:, self._ix.dd], Xc[:, -1], a_arr)
         p_f = 0.5 * (self._fric_prev + p1)
         self._fric_prev = p1
@@ -299,7 +310,7 @@ class FinFlutterVectorEnv(VectorEnv):
         reward = np.where(terminated, reward - cfg.reward.divergence_penalty, reward)
         truncated = ~terminated & (self._k >= self._n_steps)
         self._prev = act.copy()
-        self._push(rows, Xc, a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)])
+        self._push(None, Xc, a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)])
         if self.render_mode is not None:
             self._record(u_aug)
         vals = {"reward_terms": {k: terms[k] for k in REWARD_KEYS}, "friction_power_w": p_f,
