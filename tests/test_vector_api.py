@@ -172,3 +172,20 @@ def test_sb3_vecenv_is_dummy_vec_env_of_monitored_single_envs():
     assert img is not None and img.dtype == np.uint8 and img.ndim == 3
     assert len(ours.get_images()) == min(N, 4)
     ours.close()
+
+
+def test_sb3_vecenv_set_options_pins_the_next_reset_only():
+    pytest.importorskip("stable_baselines3")
+    from flutter_env.envs.sb3 import SB3VecEnv
+
+    env = SB3VecEnv(EID, 2, **KW)
+    env.set_options([{"speed": 700.0}, {"speed": 900.0, "delta0_deg": 2.0}])
+    env.seed(0)
+    env.reset()
+    assert [s["speed_m_s"] for s in env.venv.scenarios] == [700.0, 900.0]
+    assert env.reset_infos[1]["scenario"]["delta0_deg"] == pytest.approx(2.0)
+    env.reset()
+    assert 700.0 not in [s["speed_m_s"] for s in env.venv.scenarios]  # used once
+    env.set_options({"speed": 800.0})
+    env.reset()
+    assert [s["speed_m_s"] for s in env.venv.scenarios] == [800.0, 800.0]

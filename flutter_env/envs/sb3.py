@@ -68,13 +68,23 @@ class SB3VecEnv(VecEnv):
                          vector_env.single_action_space)
         self._actions = None
         self._seed = None
-        self._options: dict = {}
+        self._next_options: list[dict | None] = [None] * self.num_envs
         self._t_start = time.time()
         self._returns = np.zeros(self.num_envs)
         self._lengths = np.zeros(self.num_envs, np.int64)
 
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        """Reset options for the next :meth:`reset` only (SB3's convention): one dict for all
+        sub-envs or a list of one per sub-env (pinned scenario values, ``flutter_env.envs.scenario``)."""
+        opts = options if isinstance(options, list) else [options or {}] * self.num_envs
+        if len(opts) != self.num_envs:
+            raise ParameterError(f"set_options needs one dict or num_envs = {self.num_envs} dicts")
+        self._next_options = [dict(o) if o else None for o in opts]
+
     def reset(self):
-        obs, info = self.venv.reset(seed=self._seed, options=self._options or None)
+        per_env = self._next_options
+        self._next_options = [None] * self.num_envs
+        obs, info = self.venv.reset(seed=self._seed, options={"per_env": per_env} if any(per_env) else None)
         self._seed = None
         self.reset_infos = info_rows(info, self.num_envs)
         self._returns[:] = 0.0
