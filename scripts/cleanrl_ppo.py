@@ -5,11 +5,11 @@
 
 The shape of CleanRL's ``ppo_continuous_action.py`` on Gymnasium 1.x, with the env made by
 ``gym.make_vec(..., vectorization_mode="vector_entry_point", autoreset_mode=SAME_STEP)``
-(one compiled call per step for all sub-envs): the episode statistics come from Gymnasium's
-vector ``RecordEpisodeStatistics`` (``infos["episode"]`` masked by ``infos["_episode"]``),
-what ended each episode and its friction energy from ``infos["final_info"]``; the value
-bootstrap at a time limit uses ``infos["final_obs"]``. No reward wrapper: the benchmark id
-shapes its own reward. Every random draw is seeded by ``--seed``. :func:`main` returns
+(one compiled call per step for all sub-envs): each episode's return and length are summed
+here (Gymnasium's vector ``RecordEpisodeStatistics`` counts ``SAME_STEP`` episodes right in
+1.4, not in 1.2.2), what ended it and its friction energy come from ``infos["final_info"]``;
+the value bootstrap at a time limit uses ``infos["final_obs"]``. No reward wrapper: the
+benchmark id shapes its own reward. Every random draw is seeded by ``--seed``. :func:`main` returns
 the logged episodes (the test runs it with a tiny budget).
 """
 
@@ -80,24 +80,30 @@ def make_envs(args: argparse.Namespace):
     kw = {} if args.episode_duration is None else {"episode_duration": args.episode_duration}
     envs = gym.make_vec(args.env_id, num_envs=args.num_envs, vectorization_mode="vector_entry_point",
                         autoreset_mode=AutoresetMode.SAME_STEP, **kw)
-    envs = gym.wrappers.vector.RecordEpisodeStatistics(envs)
     return gym.wrappers.vector.ClipAction(envs)
 
 
-def log_episodes(infos: dict, step: int, episodes: list[dict], quiet: bool) -> None:
-    """The episodes that ended this step: return/length (RecordEpisodeStatistics), end (final_info)."""
-    if "episode" not in infos:
-        return
-    final = infos.get("final_info", {})
-    for i in np.flatnonzero(infos["_episode"]):
-        reason = final["termination_reason"][i] if "termination_reason" in final else None
-        energy = float(final["friction_energy_j"][i]) if "friction_energy_j" in final else None
-        ep = {"global_step": step, "return": float(infos["episode"]["r"][i]),
-              "length": int(infos["episode"]["l"][i]), "termination_reason": reason,
-              "friction_energy_j": energy}
-        episodes.append(ep)
-        if not quiet:
-            print(json.dumps(ep))
+class EpisodeLog:
+    """Per-sub-env return and length; an ended episode is logged with what ``final_info`` says."""
+
+    def __init__(self, n: int, quiet: bool):
+        self.ret, self.len = np.zeros(n), np.zeros(n, np.int64)
+        self.episodes: list[dict] = []
+        self.quiet = quiet
+
+    def add(self, reward: np.ndarray, done: np.ndarray, infos: dict, step: int) -> None:
+        self.ret += reward
+        self.len += 1
+        final = infos.get("final_info", {})
+        for i in np.flatnonzero(done):
+            reason = final["termination_reason"][i] if "termination_reason" in final else None
+            energy = float(final["friction_energy_j"][i]) if "friction_energy_j" in final else None
+            ep = {"global_step": step, "return": float(self.ret[i]), "length": int(self.len[i]),
+                  "termination_reason": reason, "friction_energy_j": energy}
+            self.episodes.append(ep)
+            if not self.quiet:
+                print(json.dumps(ep))
+        self.ret[done], self.len[done] = 0.0, 0
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
@@ -116,7 +122,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     logp_b, rew_b, done_b, val_b = (torch.zeros((T, n)) for _ in range(4))
     batch = n * T
     mb = batch // args.num_minibatches
-    episodes: list[dict] = []
+    log = EpisodeLog(n, args.quiet)
     obs, _ = envs.reset(seed=args.seed)
     envs.action_space.seed(args.seed)
     next_obs = torch.as_tensor(obs)
@@ -130,6 +136,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
                 action, logp, _, value = agent.act(next_obs)
             val_b[t], act_b[t], logp_b[t] = value.flatten(), action, logp
             obs, reward, term, trunc, infos = envs.step(action.numpy())
+            log.add(reward, term | trunc, infos, step)
             reward = np.asarray(reward, np.float64).copy()
             if "final_obs" in infos:  # SAME_STEP: bootstrap a time limit from the episode's last obs
                 for i in np.flatnonzero(trunc & ~term):
@@ -138,7 +145,6 @@ def main(argv: list[str] | None = None) -> list[dict]:
                     reward[i] += args.gamma * float(v_last)
             rew_b[t] = torch.as_tensor(reward, dtype=torch.float32)
             next_obs, next_done = torch.as_tensor(obs), torch.as_tensor(term | trunc, dtype=torch.float32)
-            log_episodes(infos, step, episodes, args.quiet)
         with torch.no_grad():  # GAE
             next_value = agent.value(next_obs).flatten()
             adv = torch.zeros_like(rew_b)
@@ -169,7 +175,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
                 nn.utils.clip_grad_norm_(agent.parameters(), args.max_grad_norm)
                 opt.step()
     envs.close()
-    return episodes
+    return log.episodes
 
 
 if __name__ == "__main__":

@@ -73,6 +73,15 @@ def test_native_vector_env_is_sync_vector_env_step_for_step(mode):
     sync.close()
 
 
+def _counts_same_step(vw) -> bool:
+    """Whether this Gymnasium's vector RecordEpisodeStatistics counts SAME_STEP episodes (1.4: yes,
+    1.2.2: no, it drops the first step of each next episode; the native env matches SyncVectorEnv
+    either way)."""
+    import inspect
+
+    return "SAME_STEP" in inspect.getsource(vw.RecordEpisodeStatistics.step)
+
+
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_gymnasium_vector_wrappers_on_the_native_env(mode):
     """DictInfoToList, RecordEpisodeStatistics, NormalizeObservation and ClipAction (Gymnasium's own)
@@ -103,7 +112,8 @@ def test_gymnasium_vector_wrappers_on_the_native_env(mode):
         for d1, d2 in zip(l1, l2, strict=True):
             if "episode" in d1:
                 assert d1["episode"]["r"] == pytest.approx(d2["episode"]["r"])
-                assert d1["episode"]["l"] == d2["episode"]["l"] == 12
+                assert d1["episode"]["l"] == d2["episode"]["l"]
+                assert d1["episode"]["l"] == 12 or not _counts_same_step(vw)
                 episodes.append(d1["episode"])
             assert d1.get("reward_terms", {}) == pytest.approx(d2.get("reward_terms", {}))
     assert len(episodes) >= N
