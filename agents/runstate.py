@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from agents.runfiles import RunFolderError, member
+from flutter_env.strict_json import dumps
 
 try:
     import fcntl
@@ -79,7 +80,7 @@ class RunLock:
         os.ftruncate(self.fd, 0)
         info = {"pid": os.getpid(), "host": socket.gethostname(),
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        os.pwrite(self.fd, json.dumps(info).encode(), 0)
+        os.pwrite(self.fd, dumps(info).encode(), 0)
         return self
 
     def __exit__(self, *exc) -> None:

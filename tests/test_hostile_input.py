@@ -13,7 +13,7 @@ from flutter_env.cli import main
 from flutter_env.errors import OutputError
 from flutter_env.io import atomic_path, remove_orphans, write_json, write_text
 
-SHORT = ("--duration", "0.01")
+SHORT = ("--duration", "0.2")  # the shortest run that can be classified
 
 
 def _fixtures(tmp: Path) -> dict[str, str]:

@@ -85,6 +85,41 @@ def _real_array(tag: str, name: str, data: np.lib.npyio.NpzFile, shape: tuple[in
     return a
 
 
+def _half_chord(tag: str, data) -> float:
+    hc = _raw(tag, "half_chord", data)
+    if hc.dtype.kind not in "biuf" or hc.size != 1:
+        raise ParameterError(f"{tag}: array 'half_chord' must be a real scalar (got {hc.dtype} {hc.shape})")
+    half_chord = float(hc.reshape(()))
+    if not math.isfinite(half_chord):
+        raise ParameterError(f"{tag}: array 'half_chord' must be finite")
+    if half_chord <= 0:
+        raise ParameterError(f"{tag}: array 'half_chord' must be > 0 (got {half_chord:g})")
+    return half_chord
+
+
+def _names(tag: str, data, n: int) -> tuple[str, ...]:
+    names_a = _raw(tag, "names", data)
+    if names_a.dtype.kind not in "US" or names_a.shape != (n,):
+        raise ParameterError(f"{tag}: array 'names' must be ({n},) strings "
+                             f"(got {names_a.dtype} {names_a.shape})")
+    return tuple(str(s.decode() if isinstance(s, bytes) else s) for s in names_a.tolist())
+
+
+def _check_structure(tag: str, mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+                     weights: np.ndarray) -> None:
+    for nm, a in (("mass", mass), ("stiffness", stiffness), ("damping", damping)):
+        if not np.allclose(a, a.T, rtol=1e-9, atol=1e-12 * max(1.0, float(np.max(np.abs(a))))):
+            raise ParameterError(f"{tag}: array '{nm}' must be symmetric")
+    if np.any(weights < 0):
+        raise ParameterError(f"{tag}: array 'weights' must be >= 0")
+    if mass[-1, -1] <= 0:
+        raise ParameterError(f"{tag}: array 'mass' pitch inertia mass[-1,-1] must be > 0")
+    try:
+        np.linalg.cholesky(mass)
+    except np.linalg.LinAlgError:
+        raise ParameterError(f"{tag}: array 'mass' must be positive definite") from None
+
+
 def load_modal_fin(path: str | os.PathLike[str]) -> FinStructure:
     """Load a branch-mode fin from an ``.npz`` file (format in the module docstring).
 
@@ -121,42 +156,16 @@ def load_modal_fin(path: str | os.PathLike[str]) -> FinStructure:
         weights = _real_array(tag, "weights", data, (P,))
         shapes = _real_array(tag, "shapes", data, (P, n))
         slopes = _real_array(tag, "slopes", data, (P, n))
-        hc = _raw(tag, "half_chord", data)
-        if hc.dtype.kind not in "biuf" or hc.size != 1:
-            raise ParameterError(
-                f"{tag}: array 'half_chord' must be a real scalar (got {hc.dtype} {hc.shape})"
-            )
-        half_chord = float(hc.reshape(()))
-        if not math.isfinite(half_chord):
-            raise ParameterError(f"{tag}: array 'half_chord' must be finite")
+        half_chord = _half_chord(tag, data)
         hts = _real_array(tag, "half_thickness_slope", data, (P,)) if "half_thickness_slope" in keys else None
-        if "names" in keys:
-            names_a = _raw(tag, "names", data)
-            if names_a.dtype.kind not in "US" or names_a.shape != (n,):
-                raise ParameterError(
-                    f"{tag}: array 'names' must be ({n},) strings (got {names_a.dtype} {names_a.shape})"
-                )
-            names = tuple(str(s.decode() if isinstance(s, bytes) else s) for s in names_a.tolist())
-        else:
-            names = tuple(f"q{i + 1}" for i in range(n - 1)) + ("delta",)
+        default_names = tuple(f"q{i + 1}" for i in range(n - 1)) + ("delta",)
+        names = _names(tag, data, n) if "names" in keys else default_names
         if "frequencies_hz" in keys:
             freqs = tuple(float(f) for f in _real_array(tag, "frequencies_hz", data, (n - 1,)))
         else:
             freqs = None
 
-    for nm, a in (("mass", mass), ("stiffness", stiffness), ("damping", damping)):
-        if not np.allclose(a, a.T, rtol=1e-9, atol=1e-12 * max(1.0, float(np.max(np.abs(a))))):
-            raise ParameterError(f"{tag}: array '{nm}' must be symmetric")
-    if np.any(weights < 0):
-        raise ParameterError(f"{tag}: array 'weights' must be >= 0")
-    if half_chord <= 0:
-        raise ParameterError(f"{tag}: array 'half_chord' must be > 0 (got {half_chord:g})")
-    if mass[-1, -1] <= 0:
-        raise ParameterError(f"{tag}: array 'mass' pitch inertia mass[-1,-1] must be > 0")
-    try:
-        np.linalg.cholesky(mass)
-    except np.linalg.LinAlgError:
-        raise ParameterError(f"{tag}: array 'mass' must be positive definite") from None
+    _check_structure(tag, mass, stiffness, damping, weights)
     if freqs is None:
         r = n - 1
         if r > 0:
