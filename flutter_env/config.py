@@ -15,6 +15,11 @@ of :class:`~flutter_env.model.parameters.SystemParams` (``motor``, ``gears``,
 Precedence: defaults < ``--config FILE`` < ``--set PATH=VALUE`` < ``--scale NAME=FACTOR``
 (scales multiply the LuGre parameter after every other override) < the dedicated
 flags ``--freeplay-deg`` and ``--friction``.
+
+Model presets: ``fin.preset`` (``--set fin.preset=v0`` or ``fin: {preset: v0}`` in a file)
+replaces the calibrated fin plate and PID gains by a named model version (``MODEL_PRESETS``:
+``v1`` the default, ``v0`` the first stand-in fin). Within one file or one command line the
+preset is applied before every other override, so ``fin.thickness`` and the like refine it.
 """
 
 from __future__ import annotations
@@ -28,9 +33,27 @@ import yaml
 
 from flutter_env.errors import ParameterError, check_positive
 from flutter_env.model.friction import LUGRE_NAMES
-from flutter_env.model.parameters import SystemParams, default_params, iter_fields, replace_path
+from flutter_env.model.parameters import CALIBRATION_FILE, SystemParams, default_params, iter_fields, replace_path
 
 FRICTION_CHOICES = ("none", "nominal")
+PRESET_PATH = "fin.preset"
+MODEL_PRESETS = {"v1": CALIBRATION_FILE, "v0": CALIBRATION_FILE.parent / "preset_v0.yaml"}
+DEFAULT_PRESET = "v1"
+
+
+def apply_preset(params: SystemParams, name: Any) -> SystemParams:
+    """``params`` with the fin plate and PID gains of model preset ``name`` (``MODEL_PRESETS``)."""
+    if not isinstance(name, str) or name not in MODEL_PRESETS:
+        raise ParameterError(f"{PRESET_PATH} must be one of {', '.join(MODEL_PRESETS)} (got {name!r})")
+    with open(MODEL_PRESETS[name]) as fh:
+        data = yaml.safe_load(fh) or {}
+    return apply_mapping(params, {group: data[group] for group in ("fin", "pid") if group in data},
+                         f"preset {name}")
+
+
+def _preset_first(items: list[tuple[str, Any]]) -> list[tuple[str, Any]]:
+    """The ``fin.preset`` assignments first (stable otherwise), so other values refine the preset."""
+    return sorted(items, key=lambda kv: kv[0] != PRESET_PATH)
 
 
 def _leaf_types(params: SystemParams) -> dict[str, type]:
@@ -66,7 +89,9 @@ def _coerce(path: str, value: Any, kind: type) -> Any:
 
 
 def set_parameter(params: SystemParams, path: str, value: Any) -> SystemParams:
-    """Return ``params`` with the leaf at dotted ``path`` set (validated)."""
+    """Return ``params`` with the leaf at dotted ``path`` set (validated); ``fin.preset`` loads a preset."""
+    if path == PRESET_PATH:
+        return apply_preset(params, value)
     types = _leaf_types(params)
     if path not in types:
         group = path.split(".")[0]
@@ -88,7 +113,7 @@ def apply_mapping(params: SystemParams, data: dict, source: str = "config") -> S
             else:
                 yield f"{prefix}{k}", v
 
-    for path, value in flatten(data):
+    for path, value in _preset_first(list(flatten(data))):
         params = set_parameter(params, path, value)
     return params
 
@@ -138,8 +163,7 @@ def resolve_params(config: str | Path | None = None, sets: Iterable[str] = (), s
     params = base if base is not None else default_params()
     if config:
         params = apply_mapping(params, load_config_file(config), f"--config file '{config}'")
-    for item in sets:
-        path, value = parse_assignment(item, "--set")
+    for path, value in _preset_first([parse_assignment(item, "--set") for item in sets]):
         params = set_parameter(params, path, yaml.safe_load(value) if value.lower() not in (
             "true", "false") else value)
     scale_map: dict[str, float] = {}

@@ -1,7 +1,10 @@
 """Choose the PID gains and calibrate the fin (the paper gives neither); re-runnable.
 
-Writes flutter_env/data/calibration.yaml (atomically), which the embedded defaults
-load. Two coupled steps, iterated until the gains stop changing:
+Writes flutter_env/data/calibration.yaml (atomically): the fin plate and PID gains of model
+v1, the default (model v0, the first stand-in fin, is frozen in
+flutter_env/data/preset_v0.yaml: ``--set fin.preset=v0``).
+
+Linear targets (both versions), iterated to a fixed point:
 
 1. **PID design** (closed loop at zero flight speed, linear actuator: e = 0, no
    friction). Scan (K_p, K_i/K_p, K_d) and keep the widest command bandwidth such that
@@ -9,22 +12,48 @@ load. Two coupled steps, iterated until the gains stop changing:
    margin, by eigenvalues), the loop stays stable for every softened contact stiffness
    N·k_c, 0.01 <= N <= 1 (the describing function of the freeplay: no servo limit
    cycle at V = 0), the step overshoot is <= 10 % and the -3 dB bandwidth is 10-30 Hz.
-2. **Fin calibration.** The paper's fin (Table 2, geometry, ZONA7 AIC) is unpublished.
-   We use a thin aluminium trapezoidal plate (taper 0.5, leading-edge sweep a quarter
-   of the root chord, span 0.75 root chord: tactical-missile fin proportions) whose
-   pitch inertia about the shaft is the paper's 0.0105 kg·m² (plate + hub), with
-   first-order piston theory at Mach 2.5, ρ = 1.225 kg/m³. The planform scale is fixed
-   (root chord 0.36 m); the plate thickness and the shaft position are solved so that
-   the linear model (e = 0, no friction, PID holding zero, the gains of step 1) has its
-   eigenvalue flutter speed at 767 m/s (between the paper's 765 m/s time-domain and
-   769.26 m/s frequency-domain values) and its flutter frequency at 55.1 Hz
+2. **Linear flutter point.** A thin aluminium trapezoidal plate of a given planform
+   (taper 0.5, leading-edge sweep a quarter of the root chord) whose pitch inertia about
+   the shaft is the paper's 0.0105 kg·m² (plate + hub), 2 % modal damping, first-order
+   piston theory at Mach 2.5, ρ = 1.225 kg/m³. The plate thickness and the shaft
+   position are solved so that the linear model (e = 0, no friction, PID holding zero)
+   has its eigenvalue flutter speed at 767 m/s (between the paper's 765 m/s time-domain
+   and 769.26 m/s frequency-domain values) and its flutter frequency at 55.1 Hz
    (55.1077 Hz). Two equations, two unknowns, least squares from several starts.
 
-Run:  python scripts/calibrate.py         (prints each iteration and the result)
+Nonlinear targets (model v1): the planform. A plate fin's linear flutter point can be hit
+by (thickness, shaft) for any planform, but what freeplay does depends on the planform.
+``--search`` scans the planform family (root chord × span/root chord; every point
+re-solved for the linear targets), and scores each with the paper's nonlinear statements
+(Sections 5.3-5.4; e = 0.2°, δ0 = 1°, no friction unless stated), measured with the fast
+integrator (2 s releases, the ``sweep`` classification, speeds ``ONSET_SPEEDS``):
+
+    S1  sub-critical: the first freeplay oscillation below the linear flutter speed
+    S2  the onset falls as δ0 grows 0.5 -> 1 -> 2° (Fig. 14b; non-increasing, not all equal)
+    S3  the onset changes with e = 0.1, 0.2, 0.5° (Fig. 16b)
+    S4  A/e grows with speed over the LCO range (Fig. 15a)
+    S5  the LCO frequency rises with speed (Fig. 15b)
+    S6  the nominal friction sheet raises the onset (Fig. 19)
+
+Score = number of statements met; ties broken by the sub-critical margin (linear flutter
+speed minus the lowest contact-regime flutter speed over softened contacts N·k_c, N·c_c,
+``SOFTENING``), then by the width of the LCO range (first divergence minus onset).
+Diagnostics printed for the map (docs/model.md): the contact-regime flutter speed for each
+N, and the gap-regime hinge stiffness (the Schur complement of the aerodynamic + elastic
+stiffness on the shaft with the shaft free) at the linear flutter speed: negative means the
+fin alone in the gap is statically divergent and snaps onto a contact face.
+
+The committed planform ``PLANFORM_V1`` is the best of the search; the default run re-solves
+the linear targets on it (what tests/test_calibration.py re-runs) and prints the
+nonlinear scores as a check.
+
+Run:  python scripts/calibrate.py            (calibrate v1, print the checks, write the file)
+      python scripts/calibrate.py --search   (the planform map; writes nothing)
 """
 
 from __future__ import annotations
 
+import argparse
 import itertools
 import math
 import os
@@ -46,16 +75,32 @@ from flutter_env.model.pid import PIDParams
 
 TARGET_SPEED = 767.0  # m/s
 TARGET_FREQ = 55.1  # Hz
-PLANFORM_SCALE = 0.9
+#: (root chord [m], span / root chord) of the committed fins; taper 0.5, sweep = root/4.
+PLANFORM_V0 = (0.36, 0.75)
+PLANFORM_V1 = (0.28, 1.125)
+#: The planform family scanned by --search.
+SEARCH_ROOT_CHORDS = (0.26, 0.28, 0.30, 0.32, 0.36)
+SEARCH_SPAN_RATIOS = (0.75, 0.875, 1.0, 1.125, 1.25)
 KP_GRID = [600.0, 800.0, 1000.0, 1200.0, 1500.0, 1800.0, 2200.0]
 TI_RATIO_GRID = [0.25, 0.5, 1.0]  # integral corner K_i/K_p in Hz
 KD_GRID = [0.0, 0.5, 1.0, 2.0]
+#: Contact softening factors N on k_c and c_c (the freeplay's describing function).
+SOFTENING = (0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+#: Release speeds of the nonlinear checks [m/s]; 2 s releases, as `flutter-env sweep`.
+ONSET_SPEEDS = tuple(float(v) for v in np.arange(600.0, 800.1, 10.0))
+RELEASE_S = 2.0
 
 
-def fin_geometry(thickness: float, axis_fraction: float, scale: float = PLANFORM_SCALE) -> dict:
+def planform(root_chord: float, span_ratio: float) -> dict:
+    """Planform of the family: taper 0.5, leading-edge sweep a quarter of the root chord [m]."""
+    return {"root_chord": root_chord, "tip_chord": 0.5 * root_chord, "span": span_ratio * root_chord,
+            "sweep": 0.25 * root_chord}
+
+
+def fin_geometry(thickness: float, axis_fraction: float, shape: tuple[float, float] = PLANFORM_V1) -> dict:
     """Plate parameters for a thickness [m] and shaft position (fraction of the root chord)."""
-    return {"root_chord": 0.4 * scale, "tip_chord": 0.2 * scale, "span": 0.3 * scale,
-            "sweep": 0.1 * scale, "thickness": thickness, "axis_x": axis_fraction * 0.4 * scale}
+    geo = planform(*shape)
+    return {**geo, "thickness": thickness, "axis_x": axis_fraction * geo["root_chord"]}
 
 
 def base_params(fin: dict, pid: PIDParams) -> SystemParams:
@@ -86,14 +131,18 @@ def design_pid(fin: dict, verbose: bool = False) -> tuple[PIDParams, dict]:
     return best
 
 
-def flutter_of(fin: dict, pid: PIDParams):
-    return flutter_eig(FinActuatorSystem(base_params(fin, pid)), 300.0, 1500.0, 49, xtol=0.01)
+def flutter_of(fin: dict, pid: PIDParams, softening: float = 1.0):
+    p = base_params(fin, pid)
+    if softening != 1.0:
+        p = replace(p, screw=replace(p.screw, kc=p.screw.kc * softening, cc=p.screw.cc * softening))
+    return flutter_eig(FinActuatorSystem(p), 300.0, 1500.0, 49, xtol=0.01)
 
 
-def calibrate_fin(pid: PIDParams, x0s=((3.7, 0.6), (3.5, 0.65), (4.0, 0.55), (3.0, 0.45))) -> dict:
+def calibrate_fin(pid: PIDParams, shape: tuple[float, float] = PLANFORM_V1,
+                  x0s=((3.7, 0.6), (4.4, 0.55), (4.0, 0.5), (3.0, 0.45))) -> dict:
     """Step 2: thickness [mm] and shaft fraction solving the two flutter targets."""
     def resid(x):
-        fp = flutter_of(fin_geometry(x[0] * 1e-3, x[1]), pid)
+        fp = flutter_of(fin_geometry(x[0] * 1e-3, x[1], shape), pid)
         if fp.speed is None:
             return [10.0, 10.0]
         return [(fp.speed - TARGET_SPEED) / TARGET_SPEED, (fp.frequency_hz - TARGET_FREQ) / TARGET_FREQ]
@@ -105,16 +154,17 @@ def calibrate_fin(pid: PIDParams, x0s=((3.7, 0.6), (3.5, 0.65), (4.0, 0.55), (3.
             best = r
     if best.cost > 1e-12:
         raise RuntimeError(f"fin calibration did not converge (residual {best.fun})")
-    return {k: round(float(v), 9) for k, v in fin_geometry(best.x[0] * 1e-3, best.x[1]).items()}
+    return {k: round(float(v), 9) for k, v in fin_geometry(best.x[0] * 1e-3, best.x[1], shape).items()}
 
 
-def calibrate(verbose: bool = True, max_iter: int = 6) -> tuple[dict, PIDParams, dict]:
+def calibrate(verbose: bool = True, max_iter: int = 6,
+              shape: tuple[float, float] = PLANFORM_V1) -> tuple[dict, PIDParams, dict]:
     """Iterate PID design and fin calibration to a fixed point."""
-    fin = fin_geometry(3.7e-3, 0.6)
+    fin = fin_geometry(4.4e-3, 0.55, shape)
     pid = PIDParams()
     for it in range(max_iter):
         new_pid, metrics = design_pid(fin)
-        fin = calibrate_fin(new_pid)
+        fin = calibrate_fin(new_pid, shape)
         if verbose:
             print(f"iteration {it + 1}: kp={new_pid.kp:g} ki={new_pid.ki:g} kd={new_pid.kd:g}, "
                   f"thickness {fin['thickness'] * 1e3:.4f} mm, axis {fin['axis_x']:.5f} m")
@@ -124,27 +174,153 @@ def calibrate(verbose: bool = True, max_iter: int = 6) -> tuple[dict, PIDParams,
     raise RuntimeError("PID design and fin calibration did not reach a fixed point")
 
 
+# ------------------------------------------------------------------ nonlinear checks
+def gap_hinge_stiffness(fin: dict, pid: PIDParams, speed: float = TARGET_SPEED) -> float:
+    """Hinge stiffness of the fin with its shaft free, at ``speed`` [N·m/rad].
+
+    Schur complement of ``K + K_aero(V)`` on the shaft angle: the static stiffness the fin
+    alone offers in the gap. Negative: the fin in the gap is statically divergent.
+    """
+    system = FinActuatorSystem(base_params(fin, pid))
+    k = system.fin.stiffness + system.aero.matrices(speed).stiffness
+    kqq, kqd, kdd = k[:-1, :-1], k[:-1, -1], k[-1, -1]
+    return float(kdd - kqd @ np.linalg.solve(kqq, kqd))
+
+
+def _lines(fin: dict, pid: PIDParams, full: bool) -> dict[str, dict]:
+    """Time-domain release studies of the checks (label -> study line)."""
+    from flutter_env.analysis.studies import Variant, run_study
+
+    variants = [Variant("d1", delta0_deg=1.0, freeplay_deg=0.2, friction=False)]
+    if full:
+        variants += [Variant("d0.5", delta0_deg=0.5, freeplay_deg=0.2, friction=False),
+                     Variant("d2", delta0_deg=2.0, freeplay_deg=0.2, friction=False),
+                     Variant("e0.1", freeplay_deg=0.1, friction=False),
+                     Variant("e0.5", freeplay_deg=0.5, friction=False),
+                     Variant("fric", freeplay_deg=0.2, friction=True)]
+    base = SystemParams(fin=PlateFinParams(**fin), pid=pid)
+    lines = run_study(base, variants, ONSET_SPEEDS, duration=RELEASE_S, window=0.5, progress=False)
+    return {v.label: line for v, line in zip(variants, lines, strict=True)}
+
+
+def _onset(line: dict) -> float:
+    v = line["onset_speed_m_s"]
+    return math.inf if v is None else float(v)
+
+
+def _lco_trend(line: dict, key: str) -> float | None:
+    """Least-squares slope of ``key`` over the LCO points [per m/s] (None below 3 points)."""
+    pts = [(s, y) for s, c, y in zip(line["speeds_m_s"], line["classification"], line[key], strict=True)
+           if c == "LCO"]
+    if len(pts) < 3:
+        return None
+    s, y = np.array(pts).T
+    return float(np.polyfit(s, y, 1)[0])
+
+
+def nonlinear_scores(fin: dict, pid: PIDParams, full: bool = True) -> dict:
+    """The statements S1-S6 (module docstring), their measured values and the tie-breaks."""
+    vf = {n: flutter_of(fin, pid, n).speed for n in SOFTENING}
+    lines = _lines(fin, pid, full)
+    d1 = lines["d1"]
+    div = [s for s, c in zip(d1["speeds_m_s"], d1["classification"], strict=True) if c == "diverged"]
+    out = {"vf_softened_m_s": vf, "gap_hinge_stiffness_n_m_rad": gap_hinge_stiffness(fin, pid),
+           "onset_m_s": {k: _onset(v) for k, v in lines.items()},
+           "first_diverged_m_s": min(div) if div else math.inf,
+           "subcritical_margin_m_s": vf[1.0] - min(x for x in vf.values() if x is not None)}
+    on = out["onset_m_s"]
+    checks = {"S1": on["d1"] < TARGET_SPEED}
+    if full:
+        a_slope, f_slope = _lco_trend(d1, "amplitude_over_e"), _lco_trend(d1, "frequency_hz")
+        out["lco_slopes"] = {"amplitude_over_e_per_m_s": a_slope, "frequency_hz_per_m_s": f_slope}
+        checks.update({
+            "S2": on["d2"] <= on["d1"] <= on["d0.5"] and on["d2"] < on["d0.5"],
+            "S3": len({on["e0.1"], on["d1"], on["e0.5"]}) > 1,
+            "S4": a_slope is not None and a_slope > 0,
+            "S5": f_slope is not None and f_slope > 0,
+            "S6": on["fric"] > on["d1"],
+        })
+    out["checks"] = checks
+    out["score"] = sum(checks.values())
+    return out
+
+
+def search(verbose: bool = True) -> list[dict]:
+    """The planform map: every (root chord, span ratio) calibrated and scored (bounded: 25 points)."""
+    rows = []
+    for shape in itertools.product(SEARCH_ROOT_CHORDS, SEARCH_SPAN_RATIOS):
+        try:
+            fin, pid, _ = calibrate(verbose=False, shape=shape)
+        except (RuntimeError, ValueError) as exc:
+            rows.append({"shape": shape, "error": str(exc)})
+            continue
+        sc = nonlinear_scores(fin, pid, full=True)
+        rows.append({"shape": shape, "fin": fin, "pid": pid, **sc})
+        if verbose:
+            print(_map_row(rows[-1]), flush=True)
+    return rows
+
+
+def _map_row(r: dict) -> str:
+    c, ratio = r["shape"]
+    if "error" in r:
+        return f"| {c:.2f} | {ratio:.3f} | – | – | – | – | – | {r['error'][:40]} |"
+    vf = r["vf_softened_m_s"]
+    vmin_n = min((x, n) for n, x in vf.items() if x is not None)
+    on = r["onset_m_s"]
+    ok = "".join(k for k, v in r["checks"].items() if v) or "–"
+    return (f"| {c:.2f} | {ratio:.3f} | {r['fin']['thickness'] * 1e3:.3f} | {r['fin']['axis_x']:.4f} | "
+            f"{vmin_n[0]:.0f} @ {vmin_n[1]:.1f} | {r['gap_hinge_stiffness_n_m_rad']:.0f} | "
+            f"{on['d0.5']:.0f} / {on['d1']:.0f} / {on['d2']:.0f} | {r['score']} ({ok}) |")
+
+
+MAP_HEADER = ("| root chord m | span/root | t mm | axis m | min V_f m/s @ N | gap hinge N·m/rad | "
+              "onset δ0 0.5/1/2° m/s | score (met) |\n|---|---|---|---|---|---|---|---|")
+
+
+def best_of(rows: list[dict]) -> dict:
+    """The search's choice: highest score, then sub-critical margin, then LCO range width."""
+    ok = [r for r in rows if "error" not in r]
+    return max(ok, key=lambda r: (r["score"], round(r["subcritical_margin_m_s"], 1),
+                                  r["first_diverged_m_s"] - r["onset_m_s"]["d1"]))
+
+
 def write_atomic(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
         fh.write(text)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--search", action="store_true", help="scan the planform family (prints the map)")
+    args = ap.parse_args(argv)
+    if args.search:
+        print(MAP_HEADER)
+        rows = search()
+        b = best_of(rows)
+        print(f"best: root chord {b['shape'][0]} m, span/root {b['shape'][1]} (score {b['score']})")
+        return 0
     fin, pid, metrics = calibrate()
     fp = flutter_of(fin, pid)
+    sc = nonlinear_scores(fin, pid, full=True)
     j_plate = plate_pitch_inertia(PlateFinParams(**fin, pitch_inertia=1.0))
     system = FinActuatorSystem(base_params(fin, pid))
+    on = sc["onset_m_s"]
     data = {"fin": fin, "pid": {"kp": pid.kp, "ki": pid.ki, "kd": pid.kd}}
-    text = ("# Written by scripts/calibrate.py -- do not edit by hand.\n"
+    text = ("# Written by scripts/calibrate.py -- do not edit by hand. Model v1 (the default).\n"
             f"# linear flutter V_f = {fp.speed:.3f} m/s, f_f = {fp.frequency_hz:.4f} Hz; "
             f"plate pitch inertia {j_plate:.5f} kg m^2 (+ hub {0.0105 - j_plate:.5f});\n"
             f"# elastic branch {np.round(system.fin.frequencies_hz, 2).tolist()} Hz; servo at V = 0: "
             f"bandwidth {metrics['bandwidth_hz']:.2f} Hz, overshoot {100 * metrics['overshoot']:.1f} %\n"
+            f"# nonlinear checks {''.join(k for k, v in sc['checks'].items() if v)} met; onset (e 0.2 deg) "
+            f"delta0 0.5/1/2 deg: {on['d0.5']:.0f}/{on['d1']:.0f}/{on['d2']:.0f} m/s\n"
             + yaml.safe_dump(data, sort_keys=False))
     write_atomic(CALIBRATION_FILE, text)
     print(text)
+    print({k: v for k, v in sc.items() if k != "checks"}, sc["checks"])
     return 0
 
 

@@ -1,13 +1,14 @@
-# Written by scripts/calibrate.py -- do not edit by hand.
-# linear flutter V_f = 767.000 m/s, f_f = 55.1000 Hz; plate pitch inertia 0.00623 kg m^2 (+ hub 0.00427);
-# elastic branch [52.34, 147.56] Hz; servo at V = 0: bandwidth 21.35 Hz, overshoot 9.4 %
+# Written by scripts/calibrate.py -- do not edit by hand. Model v1 (the default).
+# linear flutter V_f = 767.000 m/s, f_f = 55.1000 Hz; plate pitch inertia 0.00352 kg m^2 (+ hub 0.00698);
+# elastic branch [45.46, 171.43] Hz; servo at V = 0: bandwidth 21.35 Hz, overshoot 9.1 %
+# nonlinear checks S1S2S3S4S5S6 met; onset (e 0.2 deg) delta0 0.5/1/2 deg: 730/690/690 m/s
 fin:
-  root_chord: 0.36
-  tip_chord: 0.18
-  span: 0.27
-  sweep: 0.09
-  thickness: 0.003758167
-  axis_x: 0.216960274
+  root_chord: 0.28
+  tip_chord: 0.14
+  span: 0.315
+  sweep: 0.07
+  thickness: 0.004415238
+  axis_x: 0.155007448
 pid:
   kp: 1200.0
   ki: 1884.956

@@ -2,13 +2,21 @@
 
 Ids (namespace ``flutter_env``), all of :class:`FinFlutterEnv` with different configs:
 
-* ``FinFlutter-Linear-v0``        — no freeplay, no friction sheet, 800 m/s: above the
+* ``FinFlutter-Linear-v1``        — no freeplay, no friction sheet, 800 m/s: above the
   767 m/s linear flutter speed, the PID alone diverges (stabilisation task);
-* ``FinFlutter-Freeplay-v0``      — e = 0.2°, no friction sheet, 800 m/s: freeplay LCO;
-* ``FinFlutter-LightFriction-v0`` — e = 0.2°, light sheet (F_c, F_s ×0.1), 850 m/s:
+* ``FinFlutter-Freeplay-v1``      — e = 0.2°, no friction sheet, 750 m/s: freeplay LCO
+  below the linear flutter speed;
+* ``FinFlutter-LightFriction-v1`` — e = 0.2°, light sheet (F_c, F_s ×0.1), 750 m/s:
   the main task, suppress the LCO while losing little power in friction;
-* ``FinFlutter-Randomized-v0``    — the light-friction task over 700–950 m/s, δ0 ∈
+* ``FinFlutter-Randomized-v1``    — the light-friction task over 650–800 m/s, δ0 ∈
   {0.5, 1, 2}°, e ∈ [0.1, 0.5]°, each LuGre parameter ×0.1–×10, guidance profiles.
+
+Version history: ``-v1`` ids run model v1 (the default fin, calibrated to the paper's
+nonlinear behaviour as well as its linear flutter point, docs/model.md); the ``-v0`` ids
+stay registered with their original scenarios on model preset v0 (``params =
+{"fin.preset": "v0"}``), so that published v0 numbers and the committed v0 policies
+reproduce. Passing ``params=...`` to a ``-v0`` id replaces that mapping: keep
+``"fin.preset": "v0"`` in it.
 """
 
 from __future__ import annotations
@@ -18,21 +26,33 @@ from gymnasium.envs.registration import register, registry
 from flutter_env.envs.config import FinFlutterConfig, make_config
 from flutter_env.envs.fin_flutter import FinFlutterEnv
 
-SCENARIOS: dict[str, dict] = {
-    "FinFlutter-Linear-v0": {"freeplay_deg": 0.0, "friction": "none", "speed": 800.0},
-    "FinFlutter-Freeplay-v0": {"freeplay_deg": 0.2, "friction": "none", "speed": 800.0},
-    "FinFlutter-LightFriction-v0": {"freeplay_deg": 0.2, "friction": "light", "speed": 850.0},
-    "FinFlutter-Randomized-v0": {
-        "freeplay_deg": 0.2, "friction": "light", "speed": 850.0,
+
+
+def _randomized(speed: float, low: float, high: float) -> dict:
+    return {
+        "freeplay_deg": 0.2, "friction": "light", "speed": speed,
         "randomize": {
-            "speed": {"dist": "uniform", "low": 700.0, "high": 950.0},
+            "speed": {"dist": "uniform", "low": low, "high": high},
             "delta0_deg": {"dist": "choice", "values": [0.5, 1.0, 2.0]},
             "freeplay_deg": {"dist": "uniform", "low": 0.1, "high": 0.5},
             **{k: {"dist": "loguniform", "low": 0.1, "high": 10.0}
                for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "Vs")},
             "guidance": {"dist": "choice", "values": ["hold", "steps", "sines"]},
         },
-    },
+    }
+
+
+V0 = {"params": {"fin.preset": "v0"}}
+SCENARIOS: dict[str, dict] = {
+    "FinFlutter-Linear-v1": {"freeplay_deg": 0.0, "friction": "none", "speed": 800.0},
+    "FinFlutter-Freeplay-v1": {"freeplay_deg": 0.2, "friction": "none", "speed": 750.0},
+    "FinFlutter-LightFriction-v1": {"freeplay_deg": 0.2, "friction": "light", "speed": 750.0},
+    "FinFlutter-Randomized-v1": _randomized(750.0, 650.0, 800.0),
+    # model v0, scenarios as published
+    "FinFlutter-Linear-v0": {"freeplay_deg": 0.0, "friction": "none", "speed": 800.0, **V0},
+    "FinFlutter-Freeplay-v0": {"freeplay_deg": 0.2, "friction": "none", "speed": 800.0, **V0},
+    "FinFlutter-LightFriction-v0": {"freeplay_deg": 0.2, "friction": "light", "speed": 850.0, **V0},
+    "FinFlutter-Randomized-v0": {**_randomized(850.0, 700.0, 950.0), **V0},
 }
 NAMESPACE = "flutter_env"
 
