@@ -72,3 +72,68 @@ def test_mode_tracking_finds_the_coalescence(linear_system):
     assert not unstable[speeds < 765].any() and unstable[speeds > 770].all()
     k = np.nanargmin(zeta[-1])
     assert tr["frequency_hz"][-1, k] == pytest.approx(55.1, rel=0.05)
+
+
+def test_v0_preset_is_the_first_calibration():
+    """Model v0 stays reproducible: the preset file is what calibrate.py gives on the v0 planform."""
+    from flutter_env.config import MODEL_PRESETS, resolve_params
+
+    mod = _script("calibrate")
+    fin, pid, _ = mod.calibrate(verbose=False, shape=mod.PLANFORM_V0)
+    v0 = resolve_params(sets=["fin.preset=v0"])
+    for k, v in fin.items():
+        assert getattr(v0.fin, k) == pytest.approx(v, rel=1e-6), k
+    assert (v0.pid.kp, v0.pid.ki, v0.pid.kd) == (pid.kp, pid.ki, pid.kd)
+    fp = flutter_eig(FinActuatorSystem(mod.linear_params(v0)))
+    assert fp.speed == pytest.approx(767.0, abs=0.5) and fp.frequency_hz == pytest.approx(55.1, rel=0.01)
+    assert set(MODEL_PRESETS) == {"v0", "v1"}
+
+
+def test_preset_is_applied_before_other_overrides(tmp_path):
+    from flutter_env.config import resolve_params
+    from flutter_env.errors import ParameterError
+
+    a = resolve_params(sets=["fin.thickness=0.004", "fin.preset=v0"])
+    assert a.fin.thickness == 0.004 and a.fin.root_chord == pytest.approx(0.36)
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("fin:\n  thickness: 0.004\n  preset: v0\n")
+    b = resolve_params(config=cfg)
+    assert b == a
+    assert resolve_params(sets=["fin.preset=v1"]) == resolve_params()
+    with pytest.raises(ParameterError, match="fin.preset must be one of v1, v0"):
+        resolve_params(sets=["fin.preset=v9"])
+
+
+def test_v0_env_ids_run_on_the_v0_fin():
+    from flutter_env.envs import SCENARIOS, env_ids
+    from flutter_env.envs.fin_flutter import build_system, make_config
+
+    ids = env_ids()
+    for name in ("Linear", "Freeplay", "LightFriction", "Randomized"):
+        assert f"flutter_env/FinFlutter-{name}-v0" in ids and f"flutter_env/FinFlutter-{name}-v1" in ids
+    v0 = build_system(make_config(SCENARIOS["FinFlutter-LightFriction-v0"]))
+    v1 = build_system(make_config(SCENARIOS["FinFlutter-LightFriction-v1"]))
+    assert v0.params.fin.root_chord == pytest.approx(0.36)
+    assert v1.params.fin == _calibration_fin()
+
+
+def _calibration_fin():
+    from flutter_env.model.parameters import calibrated_fin
+
+    return calibrated_fin()
+
+
+def test_v1_freeplay_is_subcritical_and_onset_falls_with_delta0():
+    """Model v1's nonlinear targets (Sec. 5.3-5.4), measured by calibrate.py's checks:
+    the first freeplay LCO below linear flutter, earlier for larger δ0, moving with e,
+    A/e and frequency rising with speed, the friction sheet raising the onset."""
+    mod = _script("calibrate")
+    stored = _calibration()
+    pid = mod.PIDParams(**stored["pid"])
+    sc = mod.nonlinear_scores(stored["fin"], pid, full=True)
+    assert sc["checks"] == {f"S{i}": True for i in range(1, 7)}, sc
+    on = sc["onset_m_s"]
+    assert on["d2"] <= on["d1"] < on["d0.5"] < 767.0
+    # the contact-regime flutter speed falls as the contact softens (the sub-critical mechanism)
+    vf = sc["vf_softened_m_s"]
+    assert vf[0.6] < vf[0.8] < vf[1.0]
