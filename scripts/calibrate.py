@@ -29,11 +29,14 @@ re-solved for the linear targets), and scores each with the paper's nonlinear st
 integrator (2 s releases, the ``sweep`` classification, speeds ``ONSET_SPEEDS``):
 
     S1  sub-critical: the first freeplay oscillation below the linear flutter speed
-    S2  the onset falls as δ0 grows 0.5 -> 1 -> 2° (Fig. 14b; non-increasing, not all equal)
+    S2  the onset falls as δ0 grows 0.5 -> 1 -> 2° (Fig. 14b; strictly, on the 5 m/s grid)
     S3  the onset changes with e = 0.1, 0.2, 0.5° (Fig. 16b)
     S4  A/e grows with speed over the LCO range (Fig. 15a)
     S5  the LCO frequency rises with speed (Fig. 15b)
     S6  the nominal friction sheet raises the onset (Fig. 19)
+    S7  with the nominal sheet the release from δ0 = 1° settles on an LCO (Fig. 18), not only
+        converges or diverges
+    S8  the friction LCO frequency is below the freeplay-only one at equal speed (Fig. 19)
 
 Score = number of statements met; ties broken by the sub-critical margin (linear flutter
 speed minus the lowest contact-regime flutter speed over softened contacts N·k_c, N·c_c,
@@ -47,8 +50,9 @@ The committed planform ``PLANFORM_V1`` is the best of the search; the default ru
 the linear targets on it (what tests/test_calibration.py re-runs) and prints the
 nonlinear scores as a check.
 
-Run:  python scripts/calibrate.py            (calibrate v1, print the checks, write the file)
-      python scripts/calibrate.py --search   (the planform map; writes nothing)
+Run:  python scripts/calibrate.py                  (calibrate v1, print the checks, write the file)
+      python scripts/calibrate.py --search coarse  (the planform map; writes nothing)
+      python scripts/calibrate.py --search fine    (around the best of the coarse map)
 """
 
 from __future__ import annotations
@@ -78,16 +82,16 @@ TARGET_FREQ = 55.1  # Hz
 #: (root chord [m], span / root chord) of the committed fins; taper 0.5, sweep = root/4.
 PLANFORM_V0 = (0.36, 0.75)
 PLANFORM_V1 = (0.28, 1.125)
-#: The planform family scanned by --search.
-SEARCH_ROOT_CHORDS = (0.26, 0.28, 0.30, 0.32, 0.36)
-SEARCH_SPAN_RATIOS = (0.75, 0.875, 1.0, 1.125, 1.25)
+#: The planform grids scanned by --search (coarse: the whole family; fine: around the best).
+SEARCH_GRIDS = {"coarse": ((0.26, 0.28, 0.30, 0.32, 0.36), (0.75, 0.875, 1.0, 1.125, 1.25)),
+                "fine": ((0.27, 0.28, 0.29, 0.30, 0.31), (1.0625, 1.09375, 1.125, 1.15625, 1.1875))}
 KP_GRID = [600.0, 800.0, 1000.0, 1200.0, 1500.0, 1800.0, 2200.0]
 TI_RATIO_GRID = [0.25, 0.5, 1.0]  # integral corner K_i/K_p in Hz
 KD_GRID = [0.0, 0.5, 1.0, 2.0]
 #: Contact softening factors N on k_c and c_c (the freeplay's describing function).
 SOFTENING = (0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 #: Release speeds of the nonlinear checks [m/s]; 2 s releases, as `flutter-env sweep`.
-ONSET_SPEEDS = tuple(float(v) for v in np.arange(600.0, 800.1, 10.0))
+ONSET_SPEEDS = tuple(float(v) for v in np.arange(620.0, 800.1, 5.0))
 RELEASE_S = 2.0
 
 
@@ -183,8 +187,8 @@ def gap_hinge_stiffness(fin: dict, pid: PIDParams, speed: float = TARGET_SPEED) 
     """
     system = FinActuatorSystem(base_params(fin, pid))
     k = system.fin.stiffness + system.aero.matrices(speed).stiffness
-    kqq, kqd, kdd = k[:-1, :-1], k[:-1, -1], k[-1, -1]
-    return float(kdd - kqd @ np.linalg.solve(kqq, kqd))
+    # piston theory is not conservative: K_a is not symmetric, keep row and column apart
+    return float(k[-1, -1] - k[-1, :-1] @ np.linalg.solve(k[:-1, :-1], k[:-1, -1]))
 
 
 def _lines(fin: dict, pid: PIDParams, full: bool) -> dict[str, dict]:
@@ -218,6 +222,16 @@ def _lco_trend(line: dict, key: str) -> float | None:
     return float(np.polyfit(s, y, 1)[0])
 
 
+def _friction_checks(off: dict, on: dict) -> dict[str, bool]:
+    """S7 (an LCO with the sheet) and S8 (its frequency below the freeplay-only one at equal speed)."""
+    both = [(f_on, f_off) for c_on, c_off, f_on, f_off in zip(on["classification"], off["classification"],
+                                                              on["frequency_hz"], off["frequency_hz"],
+                                                              strict=True)
+            if c_on == "LCO" and c_off == "LCO"]
+    return {"S7": "LCO" in on["classification"],
+            "S8": bool(both) and all(f_on < f_off for f_on, f_off in both)}
+
+
 def nonlinear_scores(fin: dict, pid: PIDParams, full: bool = True) -> dict:
     """The statements S1-S6 (module docstring), their measured values and the tie-breaks."""
     vf = {n: flutter_of(fin, pid, n).speed for n in SOFTENING}
@@ -234,25 +248,28 @@ def nonlinear_scores(fin: dict, pid: PIDParams, full: bool = True) -> dict:
         a_slope, f_slope = _lco_trend(d1, "amplitude_over_e"), _lco_trend(d1, "frequency_hz")
         out["lco_slopes"] = {"amplitude_over_e_per_m_s": a_slope, "frequency_hz_per_m_s": f_slope}
         checks.update({
-            "S2": on["d2"] <= on["d1"] <= on["d0.5"] and on["d2"] < on["d0.5"],
+            "S2": on["d2"] < on["d1"] < on["d0.5"],
             "S3": len({on["e0.1"], on["d1"], on["e0.5"]}) > 1,
             "S4": a_slope is not None and a_slope > 0,
             "S5": f_slope is not None and f_slope > 0,
             "S6": on["fric"] > on["d1"],
+            **_friction_checks(d1, lines["fric"]),
         })
     out["checks"] = checks
     out["score"] = sum(checks.values())
     return out
 
 
-def search(verbose: bool = True) -> list[dict]:
+def search(grid: str = "fine", verbose: bool = True) -> list[dict]:
     """The planform map: every (root chord, span ratio) calibrated and scored (bounded: 25 points)."""
     rows = []
-    for shape in itertools.product(SEARCH_ROOT_CHORDS, SEARCH_SPAN_RATIOS):
+    for shape in itertools.product(*SEARCH_GRIDS[grid]):
         try:
             fin, pid, _ = calibrate(verbose=False, shape=shape)
         except (RuntimeError, ValueError) as exc:
             rows.append({"shape": shape, "error": str(exc)})
+            if verbose:
+                print(_map_row(rows[-1]), flush=True)
             continue
         sc = nonlinear_scores(fin, pid, full=True)
         rows.append({"shape": shape, "fin": fin, "pid": pid, **sc})
@@ -295,11 +312,11 @@ def write_atomic(path: Path, text: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--search", action="store_true", help="scan the planform family (prints the map)")
+    ap.add_argument("--search", choices=sorted(SEARCH_GRIDS), help="scan a planform grid (prints the map)")
     args = ap.parse_args(argv)
     if args.search:
         print(MAP_HEADER)
-        rows = search()
+        rows = search(args.search)
         b = best_of(rows)
         print(f"best: root chord {b['shape'][0]} m, span/root {b['shape'][1]} (score {b['score']})")
         return 0
