@@ -71,50 +71,58 @@ def _claims_linear(res: dict) -> list[Claim]:
     return out
 
 
+def _tf_ours(label: str, c: dict) -> str:
+    eqa, eqs = c["n_equal_amplitude"], c["n_equal_speed"]
+    return (f"{label}: time-domain LCO A/e {_rng(c['time_amplitude_over_e_range'], 2)} at "
+            f"{_rng(c['time_speed_range_m_s'], 0)} m/s, {_rng(c['time_frequency_range_hz'], 1)} Hz, "
+            f"about a mean |δ| of {_rng(c['time_abs_mean_deg_range'], 2)}°; dual-input DF (bias + first "
+            f"harmonic), stable "
+            f"{c['df_branch']} branch: A/e {_rng(c['df_amplitude_over_e_range'], 1)} at "
+            f"{_rng(c['df_speed_range_m_s'], 0)} m/s, bias B/e {_rng(c['df_bias_over_e_range'], 2)} "
+            f"({c['df_n_unstable_points']} unstable DF points left out). At equal A/e: {eqa} points"
+            + (f", speed error ≤ {_r(c['max_abs_speed_error_pct_equal_amplitude'], 2)} %, frequency error ≤ "
+               f"{_r(c['max_abs_frequency_error_pct_equal_amplitude'], 2)} %" if eqa else "")
+            + f"; at equal speed: {eqs} points"
+            + (f", A/e error ≤ {_r(c['max_abs_amplitude_error_pct_equal_speed'], 1)} %, frequency error ≤ "
+               f"{_r(c['max_abs_frequency_error_pct_equal_speed'], 2)} %" if eqs else ""))
+
+
+def _tf_why(c: dict, ok_amp: bool, ok_f: bool, bound: float) -> str:
+    parts = []
+    if not ok_amp:
+        parts.append(f"A/e differs by more than {bound:g} % both at equal A/e (speed error "
+                     f"{_r(c['max_abs_speed_error_pct_equal_amplitude'], 2)} %) and at equal speed "
+                     f"(A/e error {_r(c['max_abs_amplitude_error_pct_equal_speed'], 1)} %)")
+    if not ok_f:
+        fe = c["max_abs_frequency_error_pct_equal_speed"]
+        parts.append(f"the frequencies differ by up to {_r(fe, 2)} % at equal speed")
+    if c["df_branch"] == "symmetric" and (c["time_median_abs_mean_over_e"] or 0) > 0.25:
+        parts.append("the time-domain cycles sit about a mean of "
+                     f"{_r(c['time_median_abs_mean_over_e'], 2)} e")
+    return _fin("; ".join(parts))
+
+
 def _claims_time_frequency(res: dict) -> list[Claim]:
+    """F1, R1: time-domain cycles against the stable dual-input DF branch of the same kind."""
     out = []
     for cid, key, src, bound, label in (("F1", "freeplay", "5.3.1, Fig. 15", PAPER["freeplay_agreement_pct"],
                                          "δ0 = 1°, e = 0.2°, no friction"),
                                         ("R1", "friction", "5.4, Fig. 18", PAPER["friction_agreement_pct"],
                                          "δ0 = 1°, e = 0.2°, nominal friction")):
         c = res["time_vs_frequency"][key]
-        eqa, eqs = c["n_equal_amplitude"], c["n_equal_speed"]
-        se = c["max_abs_speed_error_pct_equal_amplitude"]
-        fe = c["max_abs_frequency_error_pct_equal_speed"]
-        ae = c["max_abs_amplitude_error_pct_equal_speed"]
-        ours = (f"{label}: time-domain LCO A/e {_rng(c['time_amplitude_over_e_range'], 2)} at "
-                f"{_rng(c['time_speed_range_m_s'], 0)} m/s, {_rng(c['time_frequency_range_hz'], 1)} Hz, "
-                f"oscillating about a mean |δ| of {_rng(c['time_abs_mean_deg_range'], 2)}°; DF curve A/e "
-                f"{_rng(c['df_amplitude_over_e_range'], 1)} at {_rng(c['df_speed_range_m_s'], 0)} m/s "
-                f"(stable fraction {_r(c['df_stable_fraction'], 2)}). At equal A/e: {eqa} points"
-                + (f", speed error ≤ {_r(se, 1)} %" if eqa else "")
-                + f"; at equal speed: {eqs} points"
-                + (f", A/e error ≤ {_r(ae, 0)} %, frequency error ≤ {_r(fe, 2)} %" if eqs else ""))
+        claim = f"time and frequency domain (DF) LCO A/e and frequency agree within {bound:g} %"
         if c["n_time_lco_points"] == 0 or c["df_points"] == 0:
-            out.append(Claim(cid, src, f"time and frequency domain (DF + V–g) LCO A/e and frequency agree "
-                                       f"within {bound:g} %", ours, "n/a",
-                             _fin("no LCO in one of the two methods"), c))
+            out.append(Claim(cid, src, claim, _tf_ours(label, c), "n/a",
+                             _fin("no LCO in the time domain" if c["n_time_lco_points"] == 0
+                                  else "no stable DF cycle"), c))
             continue
-        ok_amp = (eqa > 0 and se is not None and se <= bound) or (eqs > 0 and ae is not None and ae <= bound)
+        se, ae = c["max_abs_speed_error_pct_equal_amplitude"], c["max_abs_amplitude_error_pct_equal_speed"]
+        fe = c["max_abs_frequency_error_pct_equal_speed"]
+        ok_amp = (se is not None and se <= bound) or (ae is not None and ae <= bound)
         ok_f = fe is not None and fe <= bound
         verdict = "yes" if ok_amp and ok_f else ("partly" if ok_f or ok_amp else "no")
-        parts = []
-        if not ok_amp:
-            parts.append("the time-domain cycle is one-sided: the fin oscillates on one contact about a mean "
-                         "beyond e, while the DF of lco_curve assumes a zero-mean cycle through the whole "
-                         "gap")
-            if c["df_stable_fraction"] is not None and c["df_stable_fraction"] < 0.5:
-                parts.append("most of our DF branch has dV/dA < 0 (unstable), so its cycles are not "
-                             "attractors the time domain could settle on")
-        if ok_f:
-            parts.append("the frequency, set by the contact-regime flutter mode, agrees")
-        elif fe is not None:
-            parts.append(f"the frequencies differ by up to {fe:.1f} %: the DF cycle and the one-sided cycle "
-                         "are different motions" + (" of nearby frequency" if fe < 5 else ""))
-        out.append(Claim(cid, src, f"time and frequency domain (DF + V–g) LCO A/e and frequency agree within "
-                                   f"{bound:g} %", ours, verdict,
-                         "-" if verdict == "yes" else _fin("; ".join(parts)),
-                         c))
+        out.append(Claim(cid, src, claim, _tf_ours(label, c), verdict,
+                         "-" if verdict == "yes" else _tf_why(c, ok_amp, ok_f, bound), c))
     return out
 
 

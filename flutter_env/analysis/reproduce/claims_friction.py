@@ -44,26 +44,32 @@ def _claims_friction(res: dict) -> list[Claim]:
     base, fl = st["delta0=1deg"], st["nominal"]
     pb, pbf = primary_branch(base), primary_branch(fl)
     out = []
-    f_on = [fl["frequency_hz"][i] for i in pbf]
-    f_off = [base["frequency_hz"][i] for i in pb]
+    # Fig. 19 sets the two time-domain frequency curves side by side: compare at equal speed
+    common = sorted(set(pb) & set(pbf))
+    f_on = [fl["frequency_hz"][i] for i in common]
+    f_off = [base["frequency_hz"][i] for i in common]
     mf_on = float(np.mean(f_on)) if f_on else None
     mf_off = float(np.mean(f_off)) if f_off else None
     dfc = None if mf_on is None or mf_off is None else _pct(mf_on, mf_off)
+    lower = sum(a < b for a, b in zip(f_on, f_off, strict=True))
     ndf = res["lugre_df_at_lco"]
-    verdict = ("n/a" if dfc is None else "yes" if -th["little_amplitude_pct"] <= dfc < 0
+    slight = dfc is not None and -th["little_amplitude_pct"] <= dfc < 0
+    verdict = ("n/a" if dfc is None else "yes" if slight and lower == len(common)
                else ("partly" if dfc < 0 else "no"))
+    vr = [base["speeds_m_s"][i] for i in common]
+    v_rng = _rng([min(vr), max(vr)] if vr else None, 0)
     out.append(Claim(
         "P1", "5.4, Fig. 19; Conclusions", "adding friction lowers the LCO frequency slightly",
-        f"mean LCO frequency {_r(mf_on, 1)} Hz with friction vs {_r(mf_off, 1)} Hz without ({_r(dfc, 1)} %); "
-        f"the friction LCO starts at {_fmt_v(fl['onset_speed_m_s'])} m/s, the frictionless one at "
-        f"{_fmt_v(base['onset_speed_m_s'])} m/s", verdict,
-        "-" if verdict in ("yes", "n/a") else _fin(
+        f"at the {len(common)} speeds where both have an LCO ({v_rng} m/s): mean frequency "
+        f"{_r(mf_on, 2)} Hz with friction vs {_r(mf_off, 2)} Hz without ({_r(dfc, 2)} %), lower at {lower} "
+        f"of {len(common)}; the friction LCO starts at {_fmt_v(fl['onset_speed_m_s'])} m/s, the "
+        f"frictionless one at {_fmt_v(base['onset_speed_m_s'])} m/s", verdict,
+        "-" if verdict in ("yes", "n/a") or ndf is None else _fin(
             f"at the LCO amplitude ({ndf['amplitude_deg']:.3f}°, {ndf['frequency_hz']:.1f} Hz) the sheet "
-            f"acts mainly as a damper (LuGre DF: Re N_f = {ndf['real_n_m_per_rad']:.0f} N·m/rad, Im N_f/ω = "
-            f"{ndf['equivalent_damping_n_m_s_per_rad']:.2f} N·m·s/rad), which suppresses the "
-            f"{_rng([min(f_off), max(f_off)] if f_off else None, 1)} Hz cycle up to the friction onset, "
-            "where a cycle of higher frequency appears; Ref. [21]'s Coulomb friction has no bristle damping"),
-        {"with_friction_hz": mf_on, "without_friction_hz": mf_off, "change_pct": dfc, "lugre_df": ndf}))
+            f"acts as a spring Re N_f = {ndf['real_n_m_per_rad']:.0f} N·m/rad and a damper Im N_f/ω = "
+            f"{ndf['equivalent_damping_n_m_s_per_rad']:.2f} N·m·s/rad (LuGre DF)"),
+        {"with_friction_hz": mf_on, "without_friction_hz": mf_off, "change_pct": dfc, "lugre_df": ndf,
+         "n_common_speeds": len(common), "n_lower": lower}))
     tas = res["settings"]["torque_amplitudes_n_m"]
     pairs = [(stiff[_stiff_key_r(res, "friction=none", t)], stiff[_stiff_key_r(res, "nominal", t)])
              for t in tas]

@@ -154,6 +154,20 @@ def task_lco(params: SystemParams, amplitudes: Sequence[float], n_freq: int, f_b
     return c.to_dict()
 
 
+def task_lco_dual(params: SystemParams, amplitudes: Sequence[float], biased: bool) -> dict:
+    """Dual-input DF LCO branches (bias + first harmonic) with their stability (Figs. 15, 18)."""
+    from flutter_env.analysis.lco_bias import biased_lco_curve
+    from flutter_env.model.assembly import FinActuatorSystem
+
+    return biased_lco_curve(FinActuatorSystem(params), np.asarray(amplitudes, dtype=float),
+                            biased=biased).to_dict()
+
+
+#: A/e of the dual-input DF: biased cycles may stay on one face (A/e < 1), symmetric ones need A/e > 1.
+DUAL_AMPLITUDES = tuple(float(a) for a in np.geomspace(0.3, 40.0, 24))
+DUAL_AMPLITUDES_SYMMETRIC = tuple(float(a) for a in np.geomspace(1.05, 40.0, 24))
+
+
 def task_lugre_df(params: SystemParams, amplitude_deg: float, frequency_hz: float) -> dict:
     """LuGre describing function N_f [N·m/rad] at one amplitude and frequency."""
     from flutter_env.analysis.describing import lugre_df

@@ -14,6 +14,8 @@ import numpy as np
 from flutter_env.analysis.reproduce.claims_friction import evaluate_claims
 from flutter_env.analysis.reproduce.common import (
     DELTA0S,
+    DUAL_AMPLITUDES,
+    DUAL_AMPLITUDES_SYMMETRIC,
     FREEPLAYS,
     PAPER,
     SCHEMA,
@@ -25,6 +27,7 @@ from flutter_env.analysis.reproduce.common import (
     _stiffness_jobs,
     settings,
     task_lco,
+    task_lco_dual,
     task_linear,
     task_lugre_df,
 )
@@ -37,7 +40,7 @@ from flutter_env.analysis.reproduce.figures import (
     _response_figure,
     _tf_figure,
 )
-from flutter_env.analysis.reproduce.measure import compare_time_frequency, primary_branch
+from flutter_env.analysis.reproduce.measure import compare_dual, compare_time_frequency, primary_branch
 from flutter_env.analysis.reproduce.report import render_report
 from flutter_env.analysis.studies import (
     LUGRE_FACTORS,
@@ -109,6 +112,12 @@ def reproduce(out_dir: str | Path, quick: bool = False, base: SystemParams | Non
     lco_args = (st.lco_amplitudes, st.lco_n_freq, st.f_band, st.lugre_steps, st.n_lugre_freq)
     fjobs["lco/freeplay"] = (task_lco, _nofric(base, 0.2), *lco_args)
     fjobs["lco/friction"] = (task_lco, _fric(base, None, 0.2), *lco_args)
+    thin = slice(None, None, 3) if quick else slice(None)  # quick: every third amplitude
+    fjobs["lco_dual/freeplay"] = (task_lco_dual, _nofric(base, 0.2), DUAL_AMPLITUDES[thin], True)
+    # friction: symmetric branch only (the LuGre mean torque is zero, so the bias equation is the
+    # freeplay one; the biased search with the friction DF iteration costs minutes)
+    fjobs["lco_dual/friction"] = (task_lco_dual, _fric(base, None, 0.2), DUAL_AMPLITUDES_SYMMETRIC[thin],
+                                  False)
     fjobs["linear"] = (task_linear, base, st.n_freq_vg, st.f_band)
     fjobs.update(_stiffness_jobs(base, st))
     say(f"frequency domain: {len(fjobs)} tasks on {min(n_workers, len(fjobs))} processes")
@@ -166,8 +175,12 @@ def reproduce(out_dir: str | Path, quick: bool = False, base: SystemParams | Non
         "studies": studies,
         "stiffness": stiff,
         "lco_curves": curves,
-        "time_vs_frequency": {"freeplay": compare_time_frequency(studies["delta0=1deg"], curves["freeplay"]),
-                              "friction": compare_time_frequency(studies["nominal"], curves["friction"])},
+        "lco_dual": {"freeplay": fres["lco_dual/freeplay"], "friction": fres["lco_dual/friction"]},
+        "time_vs_frequency": {"freeplay": compare_dual(studies["delta0=1deg"], fres["lco_dual/freeplay"]),
+                              "friction": compare_dual(studies["nominal"], fres["lco_dual/friction"])},
+        "time_vs_frequency_vg": {
+            "freeplay": compare_time_frequency(studies["delta0=1deg"], curves["freeplay"]),
+            "friction": compare_time_frequency(studies["nominal"], curves["friction"])},
         "lugre_df_at_lco": ndf,
         "lugre_nominal": {k: float(getattr(base.friction, k)) for k in LUGRE_NAMES},
         "scaling_check": _scaling_check(studies["e=0.1deg"], studies["delta0=2deg"]),

@@ -204,6 +204,33 @@ def compare_time_frequency(line: dict, curve: dict) -> dict:
     return out
 
 
+def dual_branch_curve(dual: dict, branch: str) -> dict:
+    """The stable points of one branch of a dual-input DF result, as a curve for
+    :func:`compare_time_frequency` (sorted by amplitude)."""
+    pts = sorted((q for q in dual["points"] if q["branch"] == branch and q["stable"]),
+                 key=lambda q: q["amplitude_over_e"])
+    keys = ("amplitude_over_e", "speed_m_s", "frequency_hz", "bias_over_e")
+    return {**{k: [q[k] for q in pts] for k in keys}, "stable": [True] * len(pts)}
+
+
+def compare_dual(line: dict, dual: dict) -> dict:
+    """Like-for-like time vs frequency comparison: the time-domain cycles (primary branch)
+    against the stable dual-input DF branch of the same kind, symmetric when the measured
+    mean |δ| is below e/2, biased otherwise (same keys as :func:`compare_time_frequency`, plus
+    the branch, the measured median |mean|/e and the DF bias range)."""
+    idx = primary_branch(line)
+    e = line["freeplay_deg"]
+    means = [abs(line["mean_deg"][i]) / e for i in idx]
+    kind = "biased" if means and float(np.median(means)) >= 0.5 else "symmetric"
+    curve = dual_branch_curve(dual, kind)
+    out = compare_time_frequency(line, curve)
+    b = curve["bias_over_e"]
+    out.update({"df_branch": kind, "time_median_abs_mean_over_e": float(np.median(means)) if means else None,
+                "df_bias_over_e_range": [min(b), max(b)] if b else None,
+                "df_n_unstable_points": sum(not q["stable"] for q in dual["points"])})
+    return out
+
+
 def stiffness_change(a: dict, b: dict) -> dict:
     """Band maxima of the changes from stiffness ``a`` to ``b``: |k| [%], phase [deg], |Δk|/|k_a| [%]."""
     ma, mb = np.asarray(a["magnitude_n_m_per_rad"]), np.asarray(b["magnitude_n_m_per_rad"])
