@@ -148,6 +148,31 @@ def _claims_onset_vs_linear(res: dict) -> Claim:
         {"onset_m_s": on, "linear_m_s": vtd, "rest_abs_mean_deg": rest})
 
 
+def df_turning_point(res: dict) -> dict | None:
+    """Lowest-speed point of the dual-input DF's symmetric branch: ``{amplitude_over_e, speed_m_s}``.
+
+    Below its amplitude the branch is unstable: a release must start above it to reach the cycle.
+    """
+    pts = [q for q in res["lco_dual"]["freeplay"]["points"] if q["branch"] == "symmetric"]
+    if not pts:
+        return None
+    q = min(pts, key=lambda q: q["speed_m_s"])
+    return {"amplitude_over_e": q["amplitude_over_e"], "speed_m_s": q["speed_m_s"]}
+
+
+def _d2_why(res: dict, ons: list[float]) -> str:
+    tp = df_turning_point(res)
+    if tp is None:
+        return "no DF cycle"
+    e = res["studies"]["delta0=1deg"]["freeplay_deg"]
+    above = [d for d in DELTA0S if d / e > tp["amplitude_over_e"]]
+    a_t = tp["amplitude_over_e"]
+    return (f"the DF cycle branch turns at A/e = {a_t:.2f} (A = {a_t * e:.2f}°) "
+            f"and {tp['speed_m_s']:.0f} m/s, its lowest speed; releases from δ0 = "
+            f"{', '.join(f'{d:g}' for d in above) or 'none'}° start above that amplitude and share the onset "
+            f"near the branch's lowest speed ({', '.join(_fmt_v(o) for o in ons)} m/s measured)")
+
+
 def _claims_delta0(res: dict) -> list[Claim]:
     th = THRESHOLDS
     st, stiff = res["studies"], res["stiffness"]
@@ -188,10 +213,8 @@ def _claims_delta0(res: dict) -> list[Claim]:
         "D2", "5.3.1, Fig. 14b", "larger δ0: oscillation starts at a smaller flight speed",
         f"first oscillation at {', '.join(_fmt_v(o) for o in ons)} m/s ({t_on}); large-amplitude/diverging "
         f"motion from {', '.join(_fmt_v(d) for d in divv)} m/s ({t_div}) for δ0 = 0.5, 1, 2°", verdict,
-        "-" if verdict == "yes" else _fin(
-            "the small cycle grows out of the contact-regime linear flutter, which does not depend on δ0; "
-            "δ0 only decides from which speed the release escapes to the large-amplitude motion"),
-        {"onset_m_s": ons, "first_diverged_m_s": divs}))
+        "-" if verdict == "yes" else _fin(_d2_why(res, ons)),
+        {"onset_m_s": ons, "first_diverged_m_s": divs, "df_turning_point": df_turning_point(res)}))
     o_a = ordering(dl, "amplitude_deg")
     o_l = ordering(dl, "amplitude_deg", classes=("LCO",))
     n, nl = o_a["counts"], o_l["counts"]
