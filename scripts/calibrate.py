@@ -81,7 +81,7 @@ TARGET_SPEED = 767.0  # m/s
 TARGET_FREQ = 55.1  # Hz
 #: (root chord [m], span / root chord) of the committed fins; taper 0.5, sweep = root/4.
 PLANFORM_V0 = (0.36, 0.75)
-PLANFORM_V1 = (0.28, 1.125)
+PLANFORM_V1 = (0.30, 1.1875)
 #: The planform grids scanned by --search (coarse: the whole family; fine: around the best).
 SEARCH_GRIDS = {"coarse": ((0.26, 0.28, 0.30, 0.32, 0.36), (0.75, 0.875, 1.0, 1.125, 1.25)),
                 "fine": ((0.27, 0.28, 0.29, 0.30, 0.31), (1.0625, 1.09375, 1.125, 1.15625, 1.1875))}

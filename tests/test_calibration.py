@@ -126,14 +126,16 @@ def _calibration_fin():
 def test_v1_freeplay_is_subcritical_and_onset_falls_with_delta0():
     """Model v1's nonlinear targets (Sec. 5.3-5.4), measured by calibrate.py's checks:
     the first freeplay LCO below linear flutter, earlier for larger δ0, moving with e,
-    A/e and frequency rising with speed, the friction sheet raising the onset."""
+    A/e and frequency rising with speed, the friction sheet raising the onset, an LCO
+    with the nominal sheet from δ0 = 1°, at a frequency below the freeplay-only one."""
     mod = _script("calibrate")
     stored = _calibration()
     pid = mod.PIDParams(**stored["pid"])
     sc = mod.nonlinear_scores(stored["fin"], pid, full=True)
-    assert sc["checks"] == {f"S{i}": True for i in range(1, 7)}, sc
+    assert sc["checks"] == {f"S{i}": True for i in range(1, 9)}, sc
     on = sc["onset_m_s"]
     assert on["d2"] <= on["d1"] < on["d0.5"] < 767.0
     # the contact-regime flutter speed falls as the contact softens (the sub-critical mechanism)
     vf = sc["vf_softened_m_s"]
     assert vf[0.6] < vf[0.8] < vf[1.0]
+    assert 600.0 < on["d1"] and on["fric"] < 767.0  # the LCO ranges lie below linear flutter
