@@ -215,13 +215,16 @@ def dual_branch_curve(dual: dict, branch: str) -> dict:
 
 def compare_dual(line: dict, dual: dict) -> dict:
     """Like-for-like time vs frequency comparison: the time-domain cycles (primary branch)
-    against the stable dual-input DF branch of the same kind, symmetric when the measured
-    mean |δ| is below e/2, biased otherwise (same keys as :func:`compare_time_frequency`, plus
-    the branch, the measured median |mean|/e and the DF bias range)."""
+    against the stable dual-input DF branch of the same kind: biased when the measured mean
+    |δ| is at least e/2 and a tenth of the amplitude (a smaller mean hardly changes the cycle's
+    describing gain), symmetric otherwise (same keys as :func:`compare_time_frequency`, plus the
+    branch, the measured median |mean|/e and the DF bias range)."""
     idx = primary_branch(line)
     e = line["freeplay_deg"]
     means = [abs(line["mean_deg"][i]) / e for i in idx]
-    kind = "biased" if means and float(np.median(means)) >= 0.5 else "symmetric"
+    rel = [abs(line["mean_deg"][i]) / line["amplitude_deg"][i] for i in idx if line["amplitude_deg"][i]]
+    biased = bool(means) and float(np.median(means)) >= 0.5 and bool(rel) and float(np.median(rel)) >= 0.1
+    kind = "biased" if biased else "symmetric"
     curve = dual_branch_curve(dual, kind)
     out = compare_time_frequency(line, curve)
     b = curve["bias_over_e"]
