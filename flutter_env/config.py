@@ -33,7 +33,13 @@ import yaml
 
 from flutter_env.errors import ParameterError, check_positive
 from flutter_env.model.friction import LUGRE_NAMES
-from flutter_env.model.parameters import CALIBRATION_FILE, SystemParams, default_params, iter_fields, replace_path
+from flutter_env.model.parameters import (
+    CALIBRATION_FILE,
+    SystemParams,
+    default_params,
+    iter_fields,
+    replace_path,
+)
 
 FRICTION_CHOICES = ("none", "nominal")
 PRESET_PATH = "fin.preset"

@@ -63,8 +63,8 @@ class QuasiLinear:
         p = system.params
         if system.e <= 0:
             raise ParameterError("a describing-function LCO needs a freeplay: screw.freeplay_deg must be > 0")
-        self.plain = FinActuatorSystem(replace(p, friction=replace(p.friction, enabled=False)), fin=system.fin,
-                                       aero=system.aero)
+        no_sheet = replace(p, friction=replace(p.friction, enabled=False))
+        self.plain = FinActuatorSystem(no_sheet, fin=system.fin, aero=system.aero)
         self.e = system.e
         self.lugre = lugre  # ω -> N_f(A, ω) for the current amplitude, or None
         self.band = band  # frequencies [Hz] of the flutter mode whose cycles are sought
@@ -131,7 +131,8 @@ class QuasiLinear:
             if up.size == 0:
                 return math.nan, math.nan
             k = int(up[0])
-            Vn = float(brentq(lambda v, kf=kf: self._growth(v, N, kf)[0], speeds[k], speeds[k + 1], xtol=1e-3))
+            Vn = float(brentq(lambda v, kf=kf: self._growth(v, N, kf)[0], speeds[k], speeds[k + 1],
+                              xtol=1e-3))
             osc = self._growth(Vn, N, kf)[1]
             fn = float(abs(osc[np.argmax(osc.real)].imag) / (2 * math.pi))
             if not self.band[0] <= fn <= self.band[1]:

@@ -27,7 +27,6 @@ from flutter_env.envs.config import FinFlutterConfig, make_config
 from flutter_env.envs.fin_flutter import FinFlutterEnv
 
 
-
 def _randomized(speed: float, low: float, high: float) -> dict:
     return {
         "freeplay_deg": 0.2, "friction": "light", "speed": speed,
