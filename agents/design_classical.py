@@ -1,11 +1,14 @@
 """Tune the classical baselines and the best passive F_c (committed, re-runnable).
 
-    python -m agents.design_classical            # ~3 min on 2 cores
-    python -m agents.design_classical --quick    # a coarse grid (tests)
+    python -m agents.design_classical               # model v1 (default), ~5 min on 2 cores
+    python -m agents.design_classical --model v0    # model v0 (the published leaderboard)
+    python -m agents.design_classical --quick       # a coarse grid (tests)
 
-Writes ``agents/data/classical_gains.yaml`` (fin-rate gain, LQG weights) and
-``agents/data/passive_fc.yaml`` (the F_c sweep), each with the full table of what
-was tried. Tuning uses its own seeds (99), never the protocol's evaluation seeds.
+Writes ``agents/data/classical_gains_v1.yaml`` (fin-rate gain, LQG weights) and
+``agents/data/passive_fc_v1.yaml`` (the F_c sweep) for model v1 (the ``-v1`` env ids), or
+``classical_gains.yaml`` / ``passive_fc.yaml`` for model v0 (``-v0`` ids, what the v0
+protocol and leaderboard use), each with the full table of what was tried. Tuning uses its
+own seeds (99), never the protocol's evaluation seeds.
 
 1. **Fin-rate feedback** ``u_aug = g·δ̇``. Linear analysis first: the contact-regime
    flutter speed of the linear model (no freeplay) versus ``g`` (eigenvalues of
@@ -56,14 +59,23 @@ from agents.evaluate import (
     summarize_controller,
 )
 
+#: Per model version: the env id the tuning runs on, the tuning speeds (covering the PID-alone
+#: LCO range: from 700 m/s on v0, from 600 m/s on v1, whose LCOs start near 620 m/s), file suffix.
+MODELS = {
+    "v1": ("flutter_env/FinFlutter-LightFriction-v1", tuple(np.arange(600.0, 1101.0, 25.0)), "_v1"),
+    "v0": ("flutter_env/FinFlutter-LightFriction-v0", tuple(np.arange(700.0, 1101.0, 25.0)), ""),
+}
 
-def tuning_protocol(quick: bool = False) -> Protocol:
+
+def tuning_protocol(quick: bool = False, model: str = "v1") -> Protocol:
     """The tuning sweep: evaluation-protocol conditions, a separate seed, 1.5 s runs."""
+    env_id, speeds, _ = MODELS[model]
     p = Protocol(
+        env_id=env_id,
         seeds=(99,),
         duration=1.5,
         window=0.5,
-        speeds=tuple(np.arange(700.0, 1101.0, 25.0)),
+        speeds=speeds,
         guidance_speeds=(750.0,),
         guidance_profiles=("steps",),
     )
@@ -72,7 +84,7 @@ def tuning_protocol(quick: bool = False) -> Protocol:
             p,
             delta0_deg=(1.0,),
             freeplay_deg=(0.2,),
-            speeds=(800.0, 900.0),
+            speeds=(700.0, 800.0) if model == "v1" else (800.0, 900.0),
             duration=0.4,
             window=0.2,
             reduced=True,
@@ -144,7 +156,7 @@ def _print_row(tag: str, row: dict) -> None:
     )
 
 
-def design(quick: bool = False, out_dir: Path = DATA_DIR) -> dict:
+def design(quick: bool = False, out_dir: Path = DATA_DIR, model: str = "v1") -> dict:
     """Run the three tuning studies; write the two YAML files; return their content."""
     import yaml
 
@@ -153,7 +165,7 @@ def design(quick: bool = False, out_dir: Path = DATA_DIR) -> dict:
     from flutter_env.io import write_text
 
     t0 = time.perf_counter()
-    prot = tuning_protocol(quick)
+    prot = tuning_protocol(quick, model)
     system = design_model(build_system(scenario_config(prot.env_id)))
     idd = system.idx["delta_dot"]
     n = system.layout.n_lin
@@ -221,7 +233,10 @@ def design(quick: bool = False, out_dir: Path = DATA_DIR) -> dict:
     best_fc = min(fc_rows, key=rank_key)
 
     head = {
-        "generated_by": "python -m agents.design_classical" + (" --quick" if quick else ""),
+        "generated_by": "python -m agents.design_classical" + (" --quick" if quick else "")
+        + f" --model {model}",
+        "model": model,
+        "env_id": prot.env_id,
         "tuning_protocol": {
             k: v
             for k, v in prot.to_dict().items()
@@ -255,8 +270,9 @@ def design(quick: bool = False, out_dir: Path = DATA_DIR) -> dict:
         "tried": fc_rows,
     }
     out_dir = Path(out_dir)
-    write_text(out_dir / "classical_gains.yaml", yaml.safe_dump(_plain(gains), sort_keys=False))
-    write_text(out_dir / "passive_fc.yaml", yaml.safe_dump(_plain(passive), sort_keys=False))
+    suffix = MODELS[model][2]
+    write_text(out_dir / f"classical_gains{suffix}.yaml", yaml.safe_dump(_plain(gains), sort_keys=False))
+    write_text(out_dir / f"passive_fc{suffix}.yaml", yaml.safe_dump(_plain(passive), sort_keys=False))
     print(
         f"fin-rate: g = {best_rate['gain_v_per_rad_s']} V/(rad/s) at {best_rate['max_voltage']} V; "
         f"LQG: {best_lqg['weights']} at {best_lqg['max_voltage']} V; best F_c x{best_fc['fc_factor']}; "
@@ -285,8 +301,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--quick", action="store_true", help="coarse grid and short runs (tests)")
     ap.add_argument("--out", default=str(DATA_DIR), help=f"output folder (default {DATA_DIR})")
+    ap.add_argument("--model", choices=sorted(MODELS), default="v1", help="model version (default v1)")
     args = ap.parse_args(argv)
-    design(args.quick, Path(args.out))
+    design(args.quick, Path(args.out), args.model)
     return 0
 
 

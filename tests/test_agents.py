@@ -241,10 +241,11 @@ def test_design_script_quick(tmp_path):
 
     from agents.design_classical import main as design_main
 
-    assert design_main(["--quick", "--out", str(tmp_path)]) == 0
-    gains = yaml.safe_load((tmp_path / "classical_gains.yaml").read_text())
+    assert design_main(["--quick", "--out", str(tmp_path)]) == 0  # model v1 by default
+    gains = yaml.safe_load((tmp_path / "classical_gains_v1.yaml").read_text())
     assert gains["fin_rate"]["gain_v_per_rad_s"] > 0 and "weights" in gains["lqg"]
-    fc = yaml.safe_load((tmp_path / "passive_fc.yaml").read_text())
+    assert gains["env_id"].endswith("-v1") and gains["model"] == "v1"
+    fc = yaml.safe_load((tmp_path / "passive_fc_v1.yaml").read_text())
     assert fc["best_fc_factor"] in [row["fc_factor"] for row in fc["tried"]]
 
 
