@@ -4,11 +4,12 @@ Ids (namespace ``flutter_env``), all of :class:`FinFlutterEnv` with different co
 
 * ``FinFlutter-Linear-v1``        — no freeplay, no friction sheet, 800 m/s: above the
   767 m/s linear flutter speed, the PID alone diverges (stabilisation task);
-* ``FinFlutter-Freeplay-v1``      — e = 0.2°, no friction sheet, 750 m/s: freeplay LCO
+* ``FinFlutter-Freeplay-v1``      — e = 0.2°, no friction sheet, 700 m/s: freeplay LCO
   below the linear flutter speed;
-* ``FinFlutter-LightFriction-v1`` — e = 0.2°, light sheet (F_c, F_s ×0.1), 750 m/s:
-  the main task, suppress the LCO while losing little power in friction;
-* ``FinFlutter-Randomized-v1``    — the light-friction task over 650–800 m/s, δ0 ∈
+* ``FinFlutter-LightFriction-v1`` — e = 0.2°, light sheet (F_c, F_s ×0.1), 700 m/s (the
+  light sheet's LCO starts at 640 m/s): the main task, suppress the LCO while losing little
+  power in friction;
+* ``FinFlutter-Randomized-v1``    — the light-friction task over 600–800 m/s, δ0 ∈
   {0.5, 1, 2}°, e ∈ [0.1, 0.5]°, each LuGre parameter ×0.1–×10, guidance profiles.
 
 Version history: ``-v1`` ids run model v1 (the default fin, calibrated to the paper's
@@ -44,9 +45,9 @@ def _randomized(speed: float, low: float, high: float) -> dict:
 V0 = {"params": {"fin.preset": "v0"}}
 SCENARIOS: dict[str, dict] = {
     "FinFlutter-Linear-v1": {"freeplay_deg": 0.0, "friction": "none", "speed": 800.0},
-    "FinFlutter-Freeplay-v1": {"freeplay_deg": 0.2, "friction": "none", "speed": 750.0},
-    "FinFlutter-LightFriction-v1": {"freeplay_deg": 0.2, "friction": "light", "speed": 750.0},
-    "FinFlutter-Randomized-v1": _randomized(750.0, 650.0, 800.0),
+    "FinFlutter-Freeplay-v1": {"freeplay_deg": 0.2, "friction": "none", "speed": 700.0},
+    "FinFlutter-LightFriction-v1": {"freeplay_deg": 0.2, "friction": "light", "speed": 700.0},
+    "FinFlutter-Randomized-v1": _randomized(700.0, 600.0, 800.0),
     # model v0, scenarios as published
     "FinFlutter-Linear-v0": {"freeplay_deg": 0.0, "friction": "none", "speed": 800.0, **V0},
     "FinFlutter-Freeplay-v0": {"freeplay_deg": 0.2, "friction": "none", "speed": 800.0, **V0},
