@@ -226,8 +226,10 @@ def _claims_delta0(res: dict) -> list[Claim]:
         f"(a diverged run counting as its largest |δ|) A rises at {n['increasing']} "
         f"({_rng(o_a['speed_ranges_m_s']['increasing'], 0)} m/s), is equal at {n['equal']}, falls at "
         f"{n['decreasing']}, mixed at {n['mixed']}", verdict,
-        "-" if verdict == "yes" else "the small one-sided cycle is an attractor that does not depend on the "
-        "release; A is larger only where the larger δ0 has already reached the large-amplitude motion",
+        "-" if verdict == "yes" else "a stable LCO is an attractor: once a release has settled on it, its "
+        "amplitude does not depend on δ0 (equal at the speeds counted above); A is larger for the larger "
+        "δ0 only where the smaller release has not reached the cycle (near the onset) or the larger one has "
+        "already reached the large-amplitude motion",
         {"all": o_a, "lco": o_l}))
     o_ae = ordering(dl, "amplitude_over_e", classes=("LCO",))
     n = o_ae["counts"]
