@@ -124,6 +124,21 @@ def _claims_friction(res: dict) -> list[Claim]:
     return out
 
 
+def _stribeck_why(name: str, fr: dict, vel: float | None) -> str:
+    """Why F_s or V_s act as they do here: the printed F_c > F_s makes the Stribeck curve inverted."""
+    inverted = fr["Fc"] > fr["Fs"]
+    shape = (f"with the printed Fc = {fr['Fc']:g} {'>' if inverted else '<='} Fs = {fr['Fs']:g} N·m the "
+             f"Stribeck curve is {'inverted (friction lowest near v = 0)' if inverted else 'upright'}")
+    if name == "Fs":
+        return shape + "; Fs ×10 turns it upright, a change of shape, not only of scale"
+    if vel is None:
+        return shape
+    return (shape + f"; Vs sets the width of that band: Vs ×0.1, ×1, ×10 = {0.1 * fr['Vs']:g}, {fr['Vs']:g}, "
+            f"{10 * fr['Vs']:g} rad/s against the cycle's velocity amplitude Aω ≈ {vel:.1f} rad/s, so ×10 "
+            + ("lowers the friction over a fifth of the cycle (less dissipation, earlier onset)" if inverted
+               else "raises the friction near v = 0"))
+
+
 def _claims_lugre(res: dict) -> list[Claim]:
     th = THRESHOLDS
     st = res["studies"]
@@ -171,18 +186,11 @@ def _claims_lugre(res: dict) -> list[Claim]:
         good = t_on in want_on
         verdict = "yes" if lit and good else ("partly" if lit or good else "no")
         parts = []
+        d = max(abs(o - on_nom) for o in onsets(name))
         if not good:
-            d = max(abs(o - on_nom) for o in onsets(name))
-            parts.append(f"the onsets differ by at most {_r(d, 0)} m/s on a {step:g} m/s grid; where the "
-                         "sheet sticks on the cycle is set by the fin's cycle")
-        if not lit:
-            if name == "Fs":
-                parts.append(f"with the printed Fc = {fr['Fc']:g} > Fs = {fr['Fs']:g} N·m (inverted Stribeck "
-                             "curve) Fs ×10 turns the curve upright, a change of shape, not only of scale")
-            else:
-                parts.append(f"Vs = {fr['Vs']:g} rad/s is of the order of the cycle's velocity amplitude "
-                             f"Aω ≈ {_r(vel, 2)} rad/s, so its scaling moves the cycle along the Stribeck "
-                             "curve")
+            parts.append(f"the onsets differ by at most {_r(d, 0)} m/s on a {step:g} m/s grid")
+        if not good or not lit:
+            parts.append(_stribeck_why(name, fr, vel))
         out.append(Claim(cid, "5.4, Fig. 20; Conclusions", paper_txt, f"{onset_txt(name)}; {amp_txt(name)}",
                          verdict, "-" if verdict == "yes" else _fin("; ".join(parts)),
                          {"onset_m_s": onsets(name), "amplitude_change_pct": amps(name)}))
