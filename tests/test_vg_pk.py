@@ -95,18 +95,32 @@ def test_lco_curve_freeplay_methods_agree_and_approach_linear_flutter(params, ei
     assert np.allclose(vg.speed, eig.speed, rtol=2e-3) and np.allclose(pk.speed, eig.speed, rtol=2e-3)
     assert np.allclose(vg.frequency_hz, eig.frequency_hz, rtol=2e-3)
     assert vg.speed[-1] == pytest.approx(eig_point.speed, rel=5e-3)  # N -> 1: the linear actuator
-    # this stand-in fin flutters later on a softer contact (docs/model.md): V falls with A
-    assert vg.speed[0] > vg.speed[1] > vg.speed[2] and not vg.stable.any()
+    # model v1 flutters earlier on a softer contact (docs/model.md): V rises with A, a stable branch
+    # below the linear flutter speed
+    assert vg.speed[0] < vg.speed[1] < vg.speed[2] < eig_point.speed and vg.stable[1:].all()
+
+
+def test_lco_curve_on_model_v0_falls_with_amplitude():
+    """Model v0 flutters later on a softer contact: V falls with A, no stable symmetric cycle."""
+    from flutter_env.config import resolve_params
+
+    s = FinActuatorSystem(resolve_params(sets=["fin.preset=v0"], friction="none"))
+    vg = lco_curve(s, np.array([3.0, 10.0, 300.0]), method="eig")
+    assert vg.speed[0] > vg.speed[1] > vg.speed[2] > 767.0 and not vg.stable.any()
 
 
 def test_lco_curve_with_friction(system):
-    r = np.array([5.0, 20.0])
+    r = np.array([10.0, 20.0])  # the stable friction branch of model v1 (it turns near A/e = 6)
     vg = lco_curve(system, r, method="vg", n_freq=21, n_lugre_freq=5, lugre_steps=512)
     pk = lco_curve(system, r, method="pk", n_lugre_freq=5, lugre_steps=512)
     assert vg.friction and np.all(np.isfinite(vg.speed))
     assert np.allclose(vg.speed, pk.speed, rtol=2e-3)
-    nofr = lco_curve(system, r, friction=False, method="vg", n_freq=21)
-    assert np.all(vg.speed > nofr.speed)  # the friction sheet's damping raises the onset
+    # the friction sheet's damping raises the onset: the lowest speed of any cycle (model v1:
+    # at large amplitudes the sheet hardly matters and the two curves meet)
+    grid = np.geomspace(2.0, 40.0, 10)
+    fr = lco_curve(system, grid, method="eig", n_lugre_freq=5, lugre_steps=512)
+    nofr = lco_curve(system, grid, friction=False, method="eig")
+    assert np.nanmin(fr.speed) > np.nanmin(nofr.speed) + 30.0
 
 
 def test_cli_flutter_vg_pk_json_keeps_eig_fields(capsys, tmp_path):
