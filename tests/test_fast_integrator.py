@@ -23,9 +23,10 @@ import numpy as np
 import pytest
 
 from flutter_env.analysis.flutter_eig import eigenvalues, flutter_eig, linear_params
+from flutter_env.config import apply_preset
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.friction import TABLE4_RANGES, bristle_update, scaled
-from flutter_env.model.parameters import default_params
+from flutter_env.model.parameters import default_params as _default_params
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim import reference as _ref_module
 from flutter_env.sim.batch import BatchStepper, simulate_batch
@@ -56,6 +57,12 @@ def _solve_ivp_arrays(*args, **kwargs):
 
 
 _SOLVE_IVP = _ref_module.solve_ivp
+
+
+def default_params():
+    """Model v0: the accuracy cases (speeds relative to V_f, tolerances) were chosen on it; on v1
+    the freeplay LCOs lie below V_f and the rules that pick the speeds would need re-choosing."""
+    return apply_preset(_default_params(), "v0")
 
 
 @pytest.fixture(autouse=True)
