@@ -164,7 +164,7 @@ def task_lco_dual(params: SystemParams, amplitudes: Sequence[float], biased: boo
 
 
 #: A/e of the dual-input DF: biased cycles may stay on one face (A/e < 1), symmetric ones need A/e > 1.
-DUAL_AMPLITUDES = tuple(float(a) for a in np.geomspace(0.3, 40.0, 24))
+DUAL_AMPLITUDES = tuple(float(a) for a in np.geomspace(0.3, 40.0, 40))
 DUAL_AMPLITUDES_SYMMETRIC = tuple(float(a) for a in np.geomspace(1.05, 40.0, 24))
 
 
