@@ -60,8 +60,10 @@ def render_report(res: dict) -> str:
     lines += ["", "## Notes", "",
               "- δ0 in the dynamic-stiffness figures is the mean (preload) deflection (Ref. [55]); in the "
               "time domain it is the release angle.",
-              "- The DF LCO curves assume a zero-mean cycle; our time-domain cycles sit on one contact "
-              "(see F1), so the two methods describe different motions.",
+              "- The V–g LCO curves of Figs. 15 and 18 assume a zero-mean cycle; rows F1 and R1 compare with "
+              "the stable branch of the dual-input describing function (bias + first harmonic, "
+              "`flutter_env.analysis.lco_bias`) of the same kind as the measured cycle (symmetric or "
+              "one-sided), so that the two methods describe the same motion.",
               "- Time-domain onsets are resolved to the speed step; trends among onsets within one step are "
               "reported as measured.", ""]
     return "\n".join(lines)
