@@ -1,0 +1,165 @@
+"""Accuracy of the fast integrator against the reference at the corners of Table 4.
+
+A *corner* is the nominal parameter sheet with one LuGre parameter moved to its Table 4
+minimum or maximum (:data:`flutter_env.model.friction.TABLE4_RANGES`), or the *stiff
+corner* (σ0 at its maximum; σ1, σ2, F_s, V_s at their minima; F_c at its maximum).
+Each corner is released from δ0 = 1° (freeplay e of the sheet, 0.2° by default) at
+fractions of the linear flutter speed V_f (``flutter-env flutter --method eig``).
+
+One comparison (:func:`compare_case`) runs the release with the fast integrator exactly as
+``flutter-env simulate`` does (:func:`flutter_env.sim.release.integrate`, automatic
+substep included) and with the reference (Radau, rtol 1e-9), the reference sampled at the
+fast run's record times, and reports
+
+* ``max_rel_error``: ``max|δ_fast - δ_ref| / max|δ_ref|`` over the common samples (until
+  the earlier end, when a run diverges);
+* both release classes (:func:`flutter_env.sim.metrics.classify`) and, where both runs
+  are LCOs, the relative differences of amplitude and frequency;
+* both friction energies ``∫T_f δ̇ dt`` [J].
+
+The bars of issue 10: ``max_rel_error <= 1 %``, LCO amplitude and frequency within 0.5 %.
+``scripts/table4_accuracy.py`` runs the whole table and writes it (JSON and markdown).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from flutter_env.config import resolve_params
+from flutter_env.model.assembly import FinActuatorSystem
+from flutter_env.model.friction import LUGRE_NAMES, TABLE4_RANGES
+from flutter_env.sim.release import ReleaseCase, integrate, summarize_release
+from flutter_env.sim.reference import simulate_reference
+
+#: The issue's bars: trajectory error relative to max|δ|, LCO amplitude and frequency.
+TRAJECTORY_TOL = 0.01
+LCO_TOL = 0.005
+#: Speeds of the table as fractions of the linear flutter speed.
+SPEED_FACTORS = (0.9, 1.0, 1.1, 1.25)
+#: The stiff corner of Table 4: (parameter, "min" | "max").
+STIFF_CORNER = (("sigma0", "max"), ("sigma1", "min"), ("sigma2", "min"), ("Fs", "min"), ("Vs", "min"),
+                ("Fc", "max"))
+
+
+@dataclass(frozen=True)
+class Corner:
+    """A named set of LuGre overrides (``{name: value}``, SI units)."""
+
+    name: str
+    friction: tuple[tuple[str, float], ...]
+
+    def sets(self) -> list[str]:
+        """``--set`` assignments of this corner (as the CLI takes them)."""
+        return [f"friction.{k}={v!r}" for k, v in self.friction]
+
+
+def table4_corners() -> list[Corner]:
+    """Each LuGre parameter at its Table 4 minimum and maximum, then the stiff corner."""
+    out = []
+    for name in LUGRE_NAMES:
+        lo, hi = TABLE4_RANGES[name]
+        out.append(Corner(f"{name}_min", ((name, lo),)))
+        out.append(Corner(f"{name}_max", ((name, hi),)))
+    stiff = tuple((k, TABLE4_RANGES[k][0 if side == "min" else 1]) for k, side in STIFF_CORNER)
+    out.append(Corner("stiff", stiff))
+    return out
+
+
+def corner_by_name(name: str) -> Corner:
+    """The corner called ``name`` (``sigma0_max``, ``stiff``, ...)."""
+    for c in table4_corners():
+        if c.name == name:
+            return c
+    raise KeyError(name)
+
+
+def flutter_speed() -> float:
+    """Linear flutter speed V_f [m/s] of the default model (as ``flutter-env flutter --method eig``)."""
+    from flutter_env.analysis.flutter_eig import flutter_eig, linear_params
+
+    fp = flutter_eig(FinActuatorSystem(linear_params(resolve_params())))
+    if fp.speed is None:
+        raise RuntimeError("the default model has no flutter speed in the searched range")
+    return float(fp.speed)
+
+
+def _rel(a: float | None, b: float | None) -> float | None:
+    if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+        return None
+    return abs(a - b) / abs(b)
+
+
+def compare_case(corner: Corner, speed: float, duration: float, delta0_deg: float = 1.0,
+                 base_sets: tuple[str, ...] = ()) -> dict:
+    """Fast against reference for one corner at ``speed`` [m/s] over ``duration`` [s] (module docstring)."""
+    system = FinActuatorSystem(resolve_params(sets=[*base_sets, *corner.sets()]))
+    fast_case = ReleaseCase(speed=speed, duration=duration, delta0_deg=delta0_deg, integrator="fast")
+    fast = integrate(system, fast_case)
+    dt = float(fast.t[1] - fast.t[0]) if fast.t.size > 1 else fast_case.duration
+    t0 = time.perf_counter()
+    ref = simulate_reference(system, speed, duration, math.radians(delta0_deg), output_dt=dt,
+                             delta_limit=math.radians(fast_case.delta_limit_deg))
+    ref_wall = time.perf_counter() - t0
+    n = min(fast.t.size, ref.t.size)
+    if n and np.max(np.abs(fast.t[:n] - ref.t[:n])) > 1e-9 * max(duration, 1.0):
+        raise RuntimeError("fast and reference samples are not at the same times")
+    scale = float(np.max(np.abs(ref.delta[:n]))) if n else math.nan
+    err = float(np.max(np.abs(fast.delta[:n] - ref.delta[:n]))) / scale if n else math.nan
+    sf = summarize_release(system, fast_case, fast)
+    sr = summarize_release(system, ReleaseCase(speed=speed, duration=duration, delta0_deg=delta0_deg,
+                                               integrator="reference"), ref)
+    both_lco = sf["classification"] == sr["classification"] == "LCO"
+    return {
+        "corner": corner.name,
+        "friction": dict(corner.friction),
+        "speed_m_s": speed,
+        "duration_s": duration,
+        "substep_s": fast.info.get("substep"),
+        "refinement": fast.info.get("refinement", 0),
+        "max_rel_error": err,
+        "class_fast": sf["classification"],
+        "class_reference": sr["classification"],
+        "amplitude_deg_fast": sf["amplitude_deg"],
+        "amplitude_deg_reference": sr["amplitude_deg"],
+        "frequency_hz_fast": sf["frequency_hz"],
+        "frequency_hz_reference": sr["frequency_hz"],
+        "amplitude_rel_diff": _rel(sf["amplitude_deg"], sr["amplitude_deg"]) if both_lco else None,
+        "frequency_rel_diff": _rel(sf["frequency_hz"], sr["frequency_hz"]) if both_lco else None,
+        "friction_energy_j_fast": sf["friction_energy_j"],
+        "friction_energy_j_reference": sr["friction_energy_j"],
+        "t_diverged_s_fast": sf["t_diverged_s"],
+        "t_diverged_s_reference": sr["t_diverged_s"],
+        "wall_s_fast": fast.wall_time,
+        "wall_s_reference": ref_wall,
+    }
+
+
+def meets_bar(row: dict) -> bool:
+    """True when one comparison meets the issue's bars (trajectory, class, LCO amplitude/frequency)."""
+    if not row["max_rel_error"] <= TRAJECTORY_TOL:
+        return False
+    if row["class_fast"] != row["class_reference"]:
+        return False
+    if row["class_reference"] == "LCO":
+        return row["amplitude_rel_diff"] <= LCO_TOL and row["frequency_rel_diff"] <= LCO_TOL
+    return True
+
+
+def markdown_table(rows: list[dict], v_f: float) -> str:
+    """The comparison rows as a markdown table."""
+    head = ("| corner | V/V_f | substep [s] | max|Δδ|/max|δ| | class fast / ref | ΔA/A | Δf/f | "
+            "E_f fast / ref [J] | bar |\n|---|---|---|---|---|---|---|---|---|\n")
+
+    def pct(x: float | None) -> str:
+        return "-" if x is None or not math.isfinite(x) else f"{100 * x:.3g} %"
+
+    lines = [f"| {r['corner']} | {r['speed_m_s'] / v_f:.3g} | {r['substep_s']:.3g} | "
+             f"{pct(r['max_rel_error'])} | {r['class_fast']} / {r['class_reference']} | "
+             f"{pct(r['amplitude_rel_diff'])} | {pct(r['frequency_rel_diff'])} | "
+             f"{r['friction_energy_j_fast']:.4g} / {r['friction_energy_j_reference']:.4g} | "
+             f"{'ok' if meets_bar(r) else 'FAIL'} |" for r in rows]
+    return head + "\n".join(lines) + "\n"
