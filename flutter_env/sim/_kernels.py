@@ -66,7 +66,11 @@ CP_H, CP_KCL, CP_UMAX, CP_HEAD, CP_CE, CP_DCMD, CP_DUAUG, CP_S2A, CP_DLIM, CP_CC
 N_CP = 10
 # ---- per-trajectory parameters ``tp``
 TP_E, TP_S0, TP_S1, TP_S2, TP_FC, TP_FS, TP_VS, TP_EN = range(8)
-N_TP = 8
+#: Substep refinement level ``k_ref`` (stored as a float): every substep ``h`` is taken as
+#: ``2^k_ref`` pieces ``h/2^k_ref`` (the matrices of level ``k_ref``); chosen by
+#: :func:`flutter_env.sim.fast.refinement_level` from the trajectory's LuGre values.
+TP_REF = 8
+N_TP = 9
 # ---- per-trajectory float state ``fs``: friction input, PID part of u_cmd, time, divergence time
 FS_TB, FS_U, FS_T, FS_TDIV = range(4)
 N_FS = 4
@@ -513,8 +517,9 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
     product with ``[Φ|Γ0]`` (the predictor), the ``tan δ_e`` correction, the implicit
     friction solve and the ``Γ0/Γ1`` corrector. A mode change sends the step through
     :func:`located_advance`, the friction input then taken from the predictor. The loop
-    runs over pieces ``h/2^k`` (``k = 0``: whole substeps; the finer levels' matrices
-    allow refining a substep). Stops at divergence.
+    runs over pieces ``h/2^k``: ``k = k_ref = tp[TP_REF]``, 0 (whole substeps) unless the
+    trajectory's LuGre values ask for a finer step (:func:`flutter_env.sim.fast.refinement_level`);
+    recording, control inputs and step counts stay per substep ``h``. Stops at divergence.
     """
     n, no, idl, iv, iw0 = ip[IP_N], ip[IP_NO], ip[IP_ID], ip[IP_IV], ip[IP_IW0]
     tan_on = ip[IP_TAN] != 0
@@ -537,8 +542,9 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
         if is_[IS_DIV] != 0:
             break
         if left == 0:
-            k = 0
-            left = 1
+            # a new substep: 2^k_ref pieces of level k_ref (automatic refinement, TP_REF)
+            k = min(int(tp[TP_REF]), ip[IP_K])
+            left = 1 << k
         hk = h / (1 << k)
         r = is_[IS_R]
         z = x[n]

@@ -39,6 +39,7 @@ from flutter_env.sim.fast import (
     MatrixSets,
     kernel_constants,
     n_out,
+    set_refinement,
     substeps_per_control,
     trajectory_params,
 )
@@ -151,6 +152,8 @@ class BatchStepper:
                 elif np.any(v <= 0):
                     raise ParameterError(f"LuGre {key} must be > 0")
                 self.TP[idx, _TP_INDEX[key]] = v
+        # automatic substep refinement from each trajectory's LuGre values (fast.refinement_level)
+        self.TP[idx] = set_refinement(self.TP[idx], self.system, self.substep, int(self.ip[kr.IP_K]))
 
     def reset(self, index=None, *, speeds=None, delta0=0.0, x0: np.ndarray | None = None,
               cmd=0.0, u_aug=0.0) -> None:

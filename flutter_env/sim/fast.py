@@ -331,6 +331,51 @@ def trajectory_params(system: FinActuatorSystem, *, freeplay: float | None = Non
     tp[kr.TP_EN] = 1.0 if vals["enabled"] else 0.0
     if tp[kr.TP_E] < 0 or not np.all(tp[kr.TP_S0:kr.TP_EN] > 0):
         raise ParameterError("freeplay must be >= 0 and the LuGre parameters > 0")
+    tp[kr.TP_REF] = 0.0  # set by set_refinement once the substep is known
+    return tp
+
+
+# ----------------------------------------------------------------------------- automatic refinement
+#: Largest ``ω_b τ`` of a piece ``τ`` (``ω_b = √(σ0/J)``, the bristle-spring frequency of the
+#: fin) taken without refinement. Measured at σ0 = 6.5e4, 0.9 V_f (tests/test_table4_accuracy.py):
+#: max|Δδ|/max|δ| 17 % at ω_b τ = 0.62, 3.2 % at 0.16, 0.8 % at 0.078, 0.23 % at 0.039;
+#: the nominal sheet (σ0 = 300) has 0.042 at the default substep.
+REFINE_OMEGA_TAU = 0.05
+#: Most refinement levels the policy asks for (at most the matrix levels, :data:`DEFAULT_LEVELS`).
+MAX_REFINEMENT = 6
+
+
+def fin_inertia(system: FinActuatorSystem) -> float:
+    """Pitch inertia of the fin about its shaft [kg·m²] (the partner of the bristle spring)."""
+    return float(system.fin.mass[-1, -1])
+
+
+def refinement_level(sigma0: float, enabled: bool, substep: float, inertia: float, levels: int) -> int:
+    """Refinement ``k`` of the automatic substep ``h/2^k`` for one trajectory's friction sheet.
+
+    The bristle spring σ0 is the one stiff part the kernels treat as an input, not inside
+    the exact ``e^{Ah}`` (the fork contact ``k_c L²`` is in ``A``): in stick the fin rings on
+    it at ``ω_b = √(σ0/J)`` [rad/s], and the ETD2 step resolves that ringing, and the creep it
+    drives, only for ``ω_b τ`` small. ``k`` is the smallest with
+    ``ω_b h/2^k <= REFINE_OMEGA_TAU`` (0 without friction), capped at
+    ``min(MAX_REFINEMENT, levels)``. The bristle relaxation ``σ0|v|/g`` is integrated
+    exactly for the frozen velocity and needs no criterion of its own (measured over Table 4).
+    """
+    if not enabled:
+        return 0
+    wt = math.sqrt(sigma0 / inertia) * substep
+    k = 0
+    while wt > REFINE_OMEGA_TAU * (1 << k) and k < min(MAX_REFINEMENT, int(levels)):
+        k += 1
+    return k
+
+
+def set_refinement(tp: np.ndarray, system: FinActuatorSystem, substep: float, levels: int) -> np.ndarray:
+    """Write :func:`refinement_level` into ``tp[TP_REF]`` (one vector or rows of many); returns ``tp``."""
+    rows = tp.reshape(-1, kr.N_TP)
+    J = fin_inertia(system)
+    for row in rows:
+        row[kr.TP_REF] = refinement_level(float(row[kr.TP_S0]), bool(row[kr.TP_EN]), substep, J, levels)
     return tp
 
 
@@ -395,6 +440,25 @@ class FastStepper:
         self._norec = np.empty((0, self.n + 1))
         self.set_speed(speed)
         self.reset()
+
+    @property
+    def tp(self) -> np.ndarray:
+        """Per-trajectory parameters (:func:`trajectory_params`); assigning one sets its refinement."""
+        return self._tp
+
+    @tp.setter
+    def tp(self, value: np.ndarray) -> None:
+        self._tp = set_refinement(np.array(value, dtype=float), self.system, self.substep, int(self.ip[kr.IP_K]))
+
+    @property
+    def refinement(self) -> int:
+        """Automatic refinement ``k``: the substep is taken as ``2^k`` pieces (:func:`refinement_level`)."""
+        return int(self._tp[kr.TP_REF])
+
+    @property
+    def effective_substep(self) -> float:
+        """Integration step actually taken [s]: ``substep / 2^refinement``."""
+        return self.substep / (1 << self.refinement)
 
     def set_speed(self, speed: float) -> None:
         """Flight speed [m/s] for the following steps (takes effect immediately)."""
@@ -539,6 +603,7 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     return Trajectory(t=t, states=rec, diverged=div, t_diverged=float(st.fs[kr.FS_TDIV]) if div else None,
                       n_events=n_ev, wall_time=time.perf_counter() - t0,
                       info={"method": "fast", "substep": st.substep, "levels": int(st.ip[kr.IP_K]),
+                            "refinement": st.refinement, "effective_substep": st.effective_substep,
                             "speed": float(speed), "freeplay_switches": int(st.is_[kr.IS_NFP]),
                             "saturation_switches": int(st.is_[kr.IS_NSAT]), "kernel_time": kernel_time},
                       **sig)
