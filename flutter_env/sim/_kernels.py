@@ -73,7 +73,9 @@ TP_REF = 8
 N_TP = 9
 # ---- per-trajectory float state ``fs``: friction input, PID part of u_cmd, time, divergence time
 FS_TB, FS_U, FS_T, FS_TDIV = range(4)
-N_FS = 4
+#: Work done by the friction sheet since reset [J] (:func:`friction_work`), recorded as column n+1.
+FS_EW = 4
+N_FS = 5
 # ---- per-trajectory int state ``is_``
 IS_R, IS_M, IS_DIV, IS_NFP, IS_NSAT, IS_NSTEP, IS_RCNT, IS_RROW = range(8)
 N_IS = 8
@@ -307,6 +309,23 @@ def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: 
     zdp = 1.0 - s0 * ((sg1 * zh + a1 * zhp) / g1 - a1 * zh * g1p / (g1 * g1))
     return (zh, s0 * zh + s1 * zd + d2 * v1, 4.0 * m0 - 6.0 * m1, 12.0 * m1 - 6.0 * m0,
             zhp, s0 * zhp + s1 * zdp + d2, 4.0 * m0p - 6.0 * m1p, 12.0 * m1p - 6.0 * m0p)
+
+
+@njit(cache=True, fastmath=_FM)
+def friction_work(c0: float, c1: float, v0: float, v1: float, h: float, s2a: float) -> float:
+    """Work [J] of the friction torque on the fin over a piece ``h``, as the integrator applies it.
+
+    The torque is the friction input ``c0 + c1 s/h`` (the bristle torque with the exact
+    mean and first moment of the bristle solution, :func:`bristle_moments`) plus the
+    viscous ``s2a δ̇`` kept inside ``A``; with ``δ̇`` linear from ``v0`` to ``v1``::
+
+        W = h [c0 (v0 + v1)/2 + c1 (v0/6 + v1/3)] + s2a h (v0² + v0 v1 + v1²)/3
+
+    Summed over the pieces this is ``∫ T_f δ̇ dt`` of the simulated motion, free of the
+    sampling of ``T_f`` at the step ends (where Eq. 13's ``σ1 ż`` of a fast-relaxing
+    bristle is stiff).
+    """
+    return h * (c0 * 0.5 * (v0 + v1) + c1 * (v0 / 6.0 + v1 / 3.0)) + s2a * h * (v0 * v0 + v0 * v1 + v1 * v1) / 3.0
 
 
 @njit(cache=True, fastmath=_FM)
@@ -588,6 +607,8 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
         m1 = m
         c1 = 0.0
         ddf = 0.0
+        wc0 = 0.0  # the friction input c0 + c1 s/h applied over this piece (for FS_EW)
+        wc1 = 0.0
         if not slow:
             ddf = tan_correction(xs[idl], xs[iv], r, e, kcl, ccl, tan_on) - df0
             jT, jF = n + 6, n + 7
@@ -599,6 +620,7 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
                 xn[i] = xs[i] + MAT[c, q, k, n + 3, i] * dt0 + MAT[c, q, k, jT, i] * c1 + \
                     MAT[c, q, k, jF, i] * ddf
             T0 = c0
+            wc0, wc1 = c0, c1
             rn = crossed(xn[n], r, e) if freeplay else _NONE
             slow = rn != _NONE or sat_mode_of(xn[n + 1] + uext, xn[iw0], umax, head, ce) != m
             if slow:
@@ -614,6 +636,8 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
             r1, m1, nfp, nsat = located_advance(MAT, rows, x, r, m, ext, w0, dw, e, ip, cp, xn, xi, k)
             v1 = xn[iv]
             z1, tb, _, _ = friction_moments(z, v0, v1, hk, s0, s1, d2, fc, fsl, vs, en)
+            wc0, wc1 = w0[0], dw[0]
+        fs[FS_EW] += friction_work(wc0, wc1, v0, v1, hk, s2a)
         for i in range(n):
             x[i] = xn[i]
         x[n] = z1
@@ -645,6 +669,8 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
                 if row < rec.shape[0]:
                     for i in range(n + 1):
                         rec[row, i] = x[i]
+                    if rec.shape[1] > n + 1:
+                        rec[row, n + 1] = fs[FS_EW]
                     is_[IS_RROW] = row + 1
 
 
@@ -656,14 +682,17 @@ def run_single(MAT, rows, x, fs, is_, tp, cmd, uaug, text, n_sub: int, n_total: 
 
     ``cmd[j]``, ``uaug[j]``, ``text[j]`` are held over control step ``j`` (the last one
     may be partial). Every ``record_every`` substeps the full state is written to the
-    next row of ``rec`` (row 0 is the initial state); returns the number of rows
+    next row of ``rec`` (row 0 is the initial state), and the friction work ``fs[FS_EW]``
+    [J] in column ``n+1`` when ``rec`` has one; returns the number of rows
     written. Stops at divergence.
     """
     scr = np.empty((6, max(ip[IP_N] + NXI, ip[IP_NO])))
     is_[IS_RCNT] = 0
     is_[IS_RROW] = 0
     if rec.shape[0] > 0:
-        rec[0, :] = x
+        rec[0, :x.size] = x
+        if rec.shape[1] > x.size:
+            rec[0, x.size] = fs[FS_EW]  # the friction work column (see advance)
         is_[IS_RROW] = 1
     done = 0
     j = 0

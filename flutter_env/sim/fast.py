@@ -588,12 +588,13 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     st.reset(x0, delta0, float(c[0]), float(ua[0]))
     rec_every = max(1, int(record_every))
     n_rec = 1 + n_total // rec_every
-    rec = np.empty((n_rec, st.n + 1))
+    rec = np.empty((n_rec, st.n + 2))  # the state, then the friction work [J] (kr.friction_work)
     tk = time.perf_counter()
     nrec = kr.run_single(st._mat, st.rows, st.x, st.fs, st.is_, st.tp, c, ua, te, n_sub, n_total, st.ip,
                          st.cp, rec_every, rec)
     kernel_time = time.perf_counter() - tk
-    rec = rec[:nrec]
+    work = rec[:nrec, st.n + 1].copy()
+    rec = rec[:nrec, :st.n + 1]
     dt_rec = rec_every * st.substep
     t = np.arange(nrec) * dt_rec
     ctrl = np.minimum((t / control_dt + 1e-9).astype(np.int64), n_ctrl - 1)
@@ -606,4 +607,4 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
                             "refinement": st.refinement, "effective_substep": st.effective_substep,
                             "speed": float(speed), "freeplay_switches": int(st.is_[kr.IS_NFP]),
                             "saturation_switches": int(st.is_[kr.IS_NSAT]), "kernel_time": kernel_time},
-                      **sig)
+                      friction_work=work, **sig)

@@ -44,6 +44,9 @@ class Trajectory:
         diverged: True if the fin left ``±delta_limit`` or the state turned non-finite.
         t_diverged: time of divergence [s] or None.
         n_events: number of located switches; wall_time [s].
+        friction_work: cumulative ``∫T_f δ̇ dt`` [J] at each output time as the integrator
+            applied it (fast integrator), or None (then summaries integrate
+            ``friction_power`` by the trapezoidal rule).
     """
 
     t: np.ndarray
@@ -59,6 +62,7 @@ class Trajectory:
     n_events: int = 0
     wall_time: float = 0.0
     info: dict = field(default_factory=dict)
+    friction_work: np.ndarray | None = None
 
 
 def output_signals(system: FinActuatorSystem, states: np.ndarray, cmd: np.ndarray,

@@ -71,6 +71,13 @@ def integrate(system: FinActuatorSystem, case: ReleaseCase) -> Trajectory:
     return simulate_reference(system, case.speed, case.duration, d0, delta_limit=lim)
 
 
+def friction_energy(tr: Trajectory) -> float:
+    """Work of the friction sheet over the run [J]: the integrator's own (fast), else ∫P dt by trapezoids."""
+    if tr.friction_work is not None and tr.friction_work.size:
+        return float(tr.friction_work[-1])
+    return float(np.trapezoid(tr.friction_power, tr.t)) if tr.t.size > 1 else 0.0
+
+
 def summarize_release(system: FinActuatorSystem, case: ReleaseCase, tr: Trajectory) -> dict:
     """Flat JSON-ready summary of a release run (units in the key names)."""
     rules = ClassificationRules(window_s=case.window).for_duration(case.duration)
@@ -79,7 +86,7 @@ def summarize_release(system: FinActuatorSystem, case: ReleaseCase, tr: Trajecto
                   diverged=tr.diverged, t_diverged=tr.t_diverged, rules=rules)
     sel = tr.t >= tr.t[-1] - window if tr.t.size else np.zeros(0, bool)
     p_win = float(np.mean(tr.friction_power[sel])) if sel.any() else 0.0
-    energy = float(np.trapezoid(tr.friction_power, tr.t)) if tr.t.size > 1 else 0.0
+    energy = friction_energy(tr)
     sim_time = float(tr.t[-1]) if tr.t.size else 0.0
     return {
         "schema": RESULT_SCHEMA,
