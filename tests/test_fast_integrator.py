@@ -27,7 +27,6 @@ from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.friction import TABLE4_RANGES, bristle_update, scaled
 from flutter_env.model.parameters import default_params
 from flutter_env.sim import _kernels as kr
-from flutter_env.sim import reference as _ref_module
 from flutter_env.sim.batch import BatchStepper, simulate_batch
 from flutter_env.sim.fast import DEFAULT_SUBSTEP, FastStepper, MatrixSets, mode_matrices, simulate_fast
 from flutter_env.sim.metrics import summarize
@@ -38,29 +37,6 @@ WINDOW = 0.25  # analysis window [s]
 REF_RTOL = 1e-9
 TOL = 5e-3  # the issue's 0.5 %
 AMP_FLOOR = 0.25  # minimum window amplitude, in freeplay half-widths (or δ0 without freeplay)
-
-
-# ----------------------------------------------------------------------------- reference shim
-def _solve_ivp_arrays(*args, **kwargs):
-    """scipy's solve_ivp, with ``sol.t``/``sol.y`` always arrays.
-
-    A terminal event before a segment's first output time makes scipy return
-    ``sol.t = []`` (a list), which simulate_reference reads with ``.size``; until that is
-    handled there, this keeps the reference runs of these tests going.
-    """
-    sol = _SOLVE_IVP(*args, **kwargs)
-    if not isinstance(sol.t, np.ndarray):
-        sol.t = np.asarray(sol.t, dtype=float)
-        sol.y = np.asarray(sol.y, dtype=float).reshape(len(args[2]), -1)
-    return sol
-
-
-_SOLVE_IVP = _ref_module.solve_ivp
-
-
-@pytest.fixture(autouse=True)
-def _reference_outputs_as_arrays(monkeypatch):
-    monkeypatch.setattr(_ref_module, "solve_ivp", _solve_ivp_arrays)
 
 
 # ----------------------------------------------------------------------------- systems and cases
@@ -204,7 +180,8 @@ def test_converges_when_the_step_is_halved():
     """Second order: successive differences shrink ~4x as the substep halves (friction + freeplay)."""
     system, speed, d0 = _case("freeplay_nominal_friction")
     hs = [4 * DEFAULT_SUBSTEP, 2 * DEFAULT_SUBSTEP, DEFAULT_SUBSTEP, DEFAULT_SUBSTEP / 2]
-    runs = [simulate_fast(system, speed, 0.3, d0, substep=h, record_every=round(hs[0] / h)) for h in hs]
+    runs = [simulate_fast(system, speed, 0.3, d0, substep=h, record_every=round(hs[0] / h), auto_refine=False)
+            for h in hs]
     n = min(r.t.size for r in runs)
     diffs = [np.max(np.abs(runs[i].delta[:n] - runs[i + 1].delta[:n])) for i in range(len(runs) - 1)]
     assert diffs[0] / diffs[1] > 2.5 and diffs[1] / diffs[2] > 2.5, diffs
@@ -265,29 +242,45 @@ def test_stepper_api_matches_simulate_fast_and_batch():
 
 
 def test_sigma0_at_the_top_of_table4_stays_stable():
-    """σ0 = 6.5e4: bounded and finite for steps up to 4x the default; converging to the reference.
+    """σ0 = 6.5e4: bounded at 1, 2, 4x the default substep; within the bar of the reference.
 
-    Stick-slip with bristles this stiff makes the creep phases sensitive (the fin's net
-    force is a small difference of large ones), so the trajectory converges only slowly.
+    The automatic refinement (fast.refinement_level) takes every substep as 2^k pieces with
+    ω_b h/2^k <= 0.05; the trajectory at the default substep must be within 1 % of max|δ|
+    of the reference (sampled at the same instants, every 5e-4 s for all three substeps).
     """
     s0 = TABLE4_RANGES["sigma0"][1]
     system = _system(0.2, True, sigma0=s0 / 300.0)
     fr = system.params.friction
     speed = 0.9 * _flutter_speed()
     d0 = math.radians(1.0)
+    dt = 4 * DEFAULT_SUBSTEP
+    ref = simulate_reference(system, speed, 0.5, d0, rtol=REF_RTOL, atol_scale=REF_RTOL, output_dt=dt)
     for h in (DEFAULT_SUBSTEP, 2 * DEFAULT_SUBSTEP, 4 * DEFAULT_SUBSTEP):
-        tr = simulate_fast(system, speed, 1.0, d0, substep=h)
+        tr = simulate_fast(system, speed, 0.5, d0, substep=h, record_every=round(dt / h))
         assert not tr.diverged and np.all(np.isfinite(tr.states))
         assert np.max(np.abs(tr.delta)) <= d0 * (1 + 1e-9)
         assert np.max(np.abs(tr.states[:, -1])) <= max(fr.Fc, fr.Fs) / fr.sigma0 * (1 + 1e-6)
-    ref = simulate_reference(system, speed, 0.3, d0, rtol=REF_RTOL, atol_scale=REF_RTOL,
-                             output_dt=DEFAULT_SUBSTEP)
-    errs = []
-    for h in (2 * DEFAULT_SUBSTEP, DEFAULT_SUBSTEP, DEFAULT_SUBSTEP / 4):
-        fast = simulate_fast(system, speed, 0.3, d0, substep=h, record_every=round(DEFAULT_SUBSTEP / h))
-        n = min(ref.t.size, fast.t.size)
-        errs.append(np.max(np.abs(fast.delta[:n] - ref.delta[:n])))
-    assert errs[0] > errs[1] > errs[2] and errs[2] < 0.7 * errs[1], errs
+        assert tr.info["effective_substep"] * math.sqrt(s0 / 0.0105) <= 0.06
+        assert tr.t.size == ref.t.size and np.allclose(tr.t, ref.t, rtol=0, atol=1e-12)
+        err = np.max(np.abs(tr.delta - ref.delta)) / np.max(np.abs(ref.delta))
+        if h == DEFAULT_SUBSTEP:
+            assert tr.info["refinement"] == 4
+            assert err <= 0.01, err
+        else:
+            assert err <= 0.02, (h, err)
+
+
+def test_reference_survives_an_event_before_the_first_output():
+    """A segment ended by an event before its first output time (scipy then returns lists).
+
+    Output every 10 ms with friction on: the velocity reversals and freeplay corners
+    (every few ms) end most segments before any output instant.
+    """
+    system = _system(0.2, True)
+    tr = simulate_reference(system, 700.0, 0.05, math.radians(1.0), output_dt=0.01)
+    assert tr.n_events > 5
+    assert np.allclose(tr.t, np.arange(6) * 0.01)
+    assert tr.states.shape == (6, system.layout.n_full) and np.all(np.isfinite(tr.states))
 
 
 def test_relative_freeplay_model_and_batch_cache():

@@ -312,20 +312,33 @@ def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: 
 
 
 @njit(cache=True, fastmath=_FM)
-def friction_work(c0: float, c1: float, v0: float, v1: float, h: float, s2a: float) -> float:
-    """Work [J] of the friction torque on the fin over a piece ``h``, as the integrator applies it.
+def friction_work(c0: float, c1: float, vm: float, v0: float, v1: float, dd: float, h: float, d2: float,
+                  s2a: float) -> float:
+    """Work [J] of the LuGre torque on the fin over a piece ``h`` of the integrated motion.
 
-    The torque is the friction input ``c0 + c1 s/h`` (the bristle torque with the exact
-    mean and first moment of the bristle solution, :func:`bristle_moments`) plus the
-    viscous ``s2a δ̇`` kept inside ``A``; with ``δ̇`` linear from ``v0`` to ``v1``::
+    ``c0 + c1 u`` (``u = s/h``) is the friction input of the piece, ``σ0 z + σ1 ż + d2 v`` with
+    the exact mean and first moment of the bristle solution (:func:`bristle_moments`,
+    evaluated for the end velocity ``vm``; its ``d2 v`` part is ``d2 v0 + d2 (vm - v0) u``
+    exactly), ``d2 = σ2 - s2a`` and ``s2a δ̇`` the viscous part inside ``A``. The torque
+    ``T_f = σ0 z + σ1 ż + σ2 v`` is taken as the bristle part ``b0 + b1 u`` (``b0 = c0 - d2 v0``,
+    ``b1 = c1 - d2 (vm - v0)``) plus ``(d2 + s2a) v``, so that the two large ``σ1 v`` terms
+    (in ``A`` and in the input) cancel exactly instead of through two representations of
+    ``v``. ``δ̇`` is the quadratic through the end velocities ``v0, v1`` with the piece's exact
+    displacement ``dd = ∫δ̇ ds``: ``δ̇ = v0 + (v1 - v0) u + 6 β u (1 - u)``,
+    ``β = dd/h - (v0 + v1)/2``; then::
 
-        W = h [c0 (v0 + v1)/2 + c1 (v0/6 + v1/3)] + s2a h (v0² + v0 v1 + v1²)/3
+        W = h [b0 ((v0 + v1)/2 + β) + b1 (v0/6 + v1/3 + β/2)]
+            + (d2 + s2a) h [(v0² + v0 v1 + v1²)/3 + β (v0 + v1) + 6 β²/5]
 
-    Summed over the pieces this is ``∫ T_f δ̇ dt`` of the simulated motion, free of the
-    sampling of ``T_f`` at the step ends (where Eq. 13's ``σ1 ż`` of a fast-relaxing
-    bristle is stiff).
+    Summed over the pieces this is ``∫ T_f δ̇ dt``, free of the sampling of ``T_f`` at the
+    step ends (where Eq. 13's ``σ1 ż`` of a fast-relaxing bristle is stiff); 0 without friction.
     """
-    return h * (c0 * 0.5 * (v0 + v1) + c1 * (v0 / 6.0 + v1 / 3.0)) + s2a * h * (v0 * v0 + v0 * v1 + v1 * v1) / 3.0
+    b0 = c0 - d2 * v0
+    b1 = c1 - d2 * (vm - v0)
+    b = dd / h - 0.5 * (v0 + v1)
+    bristle = b0 * (0.5 * (v0 + v1) + b) + b1 * (v0 / 6.0 + v1 / 3.0 + 0.5 * b)
+    visc = (v0 * v0 + v0 * v1 + v1 * v1) / 3.0 + b * (v0 + v1) + 1.2 * b * b
+    return h * (bristle + (d2 + s2a) * visc)
 
 
 @njit(cache=True, fastmath=_FM)
@@ -607,8 +620,9 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
         m1 = m
         c1 = 0.0
         ddf = 0.0
-        wc0 = 0.0  # the friction input c0 + c1 s/h applied over this piece (for FS_EW)
+        wc0 = 0.0  # the friction input c0 + c1 s/h applied over this piece, for end velocity wvm (FS_EW)
         wc1 = 0.0
+        wvm = v0
         if not slow:
             ddf = tan_correction(xs[idl], xs[iv], r, e, kcl, ccl, tan_on) - df0
             jT, jF = n + 6, n + 7
@@ -620,7 +634,7 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
                 xn[i] = xs[i] + MAT[c, q, k, n + 3, i] * dt0 + MAT[c, q, k, jT, i] * c1 + \
                     MAT[c, q, k, jF, i] * ddf
             T0 = c0
-            wc0, wc1 = c0, c1
+            wc0, wc1, wvm = c0, c1, v1
             rn = crossed(xn[n], r, e) if freeplay else _NONE
             slow = rn != _NONE or sat_mode_of(xn[n + 1] + uext, xn[iw0], umax, head, ce) != m
             if slow:
@@ -636,8 +650,8 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
             r1, m1, nfp, nsat = located_advance(MAT, rows, x, r, m, ext, w0, dw, e, ip, cp, xn, xi, k)
             v1 = xn[iv]
             z1, tb, _, _ = friction_moments(z, v0, v1, hk, s0, s1, d2, fc, fsl, vs, en)
-            wc0, wc1 = w0[0], dw[0]
-        fs[FS_EW] += friction_work(wc0, wc1, v0, v1, hk, s2a)
+            wc0, wc1, wvm = w0[0], dw[0], xs[iv]
+        fs[FS_EW] += friction_work(wc0, wc1, wvm, v0, v1, xn[idl] - d0, hk, d2, s2a)
         for i in range(n):
             x[i] = xn[i]
         x[n] = z1

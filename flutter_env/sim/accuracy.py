@@ -32,8 +32,8 @@ import numpy as np
 from flutter_env.config import resolve_params
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.friction import LUGRE_NAMES, TABLE4_RANGES
-from flutter_env.sim.release import ReleaseCase, integrate, summarize_release
 from flutter_env.sim.reference import simulate_reference
+from flutter_env.sim.release import ReleaseCase, integrate, summarize_release
 
 #: The issue's bars: trajectory error relative to max|δ|, LCO amplitude and frequency.
 TRAJECTORY_TOL = 0.01

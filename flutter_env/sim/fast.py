@@ -429,9 +429,10 @@ class FastStepper:
 
     def __init__(self, system: FinActuatorSystem, speed: float, substep: float = DEFAULT_SUBSTEP, *,
                  levels: int = DEFAULT_LEVELS, delta_limit: float = math.radians(10.0),
-                 freeplay: float | None = None, friction: dict | None = None):
+                 freeplay: float | None = None, friction: dict | None = None, auto_refine: bool = True):
         self.system = system
         self.substep = float(substep)
+        self.auto_refine = bool(auto_refine)  # False: pieces = substeps (step-halving studies)
         self.sets = matrix_sets(system, self.substep, levels)
         self.ip, self.cp, self.rows = kernel_constants(system, self.substep, levels, delta_limit)
         self.tp = trajectory_params(system, freeplay=freeplay, friction=friction)
@@ -448,7 +449,8 @@ class FastStepper:
 
     @tp.setter
     def tp(self, value: np.ndarray) -> None:
-        self._tp = set_refinement(np.array(value, dtype=float), self.system, self.substep, int(self.ip[kr.IP_K]))
+        levels = int(self.ip[kr.IP_K]) if self.auto_refine else 0
+        self._tp = set_refinement(np.array(value, dtype=float), self.system, self.substep, levels)
 
     @property
     def refinement(self) -> int:
@@ -565,7 +567,8 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
                   t_ext: float | np.ndarray = 0.0, substep: float = DEFAULT_SUBSTEP,
                   control_dt: float = 1e-3, delta_limit: float = math.radians(10.0),
                   x0: np.ndarray | None = None, record_every: int = 1, levels: int = DEFAULT_LEVELS,
-                  freeplay: float | None = None, friction: dict | None = None) -> Trajectory:
+                  freeplay: float | None = None, friction: dict | None = None,
+                  auto_refine: bool = True) -> Trajectory:
     """Fast counterpart of :func:`~flutter_env.sim.reference.simulate_reference`.
 
     Integrates from release at ``delta0`` [rad] (or full state ``x0``) for
@@ -574,7 +577,11 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     last one may be partial), held over it. States are recorded every ``record_every`` substeps (from t = 0).
     ``freeplay`` [rad] and ``friction`` (LuGre overrides) replace the system's values
     without rebuilding it. ``n_events`` counts the located switches (freeplay and
-    voltage saturation; ``info`` splits them).
+    voltage saturation; ``info`` splits them). The substep is refined automatically
+    where the friction sheet needs it (:func:`refinement_level`; ``info["refinement"]``,
+    ``info["effective_substep"]``) unless ``auto_refine`` is False.
+    ``friction_work`` is the friction sheet's work as the integrator applied it
+    (:func:`flutter_env.sim._kernels.friction_work`).
     """
     t0 = time.perf_counter()
     if duration <= 0:
@@ -583,7 +590,7 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     n_total = int(math.ceil(duration / substep - 1e-9))
     n_ctrl = -(-n_total // n_sub)
     st = FastStepper(system, speed, substep, levels=levels, delta_limit=delta_limit, freeplay=freeplay,
-                     friction=friction)
+                     friction=friction, auto_refine=auto_refine)
     c, ua, te = _held(cmd, n_ctrl, "cmd"), _held(u_aug, n_ctrl, "u_aug"), _held(t_ext, n_ctrl, "t_ext")
     st.reset(x0, delta0, float(c[0]), float(ua[0]))
     rec_every = max(1, int(record_every))

@@ -1,0 +1,145 @@
+"""Fast integrator against the reference at the corners of Table 4 (issue 10).
+
+Default suite: the automatic refinement policy, the two corners that need it (σ0 at its
+maximum and the stiff corner) on short runs, the batch/env consistency of a refined
+trajectory and the friction work. ``-m slow``: the whole table (13 corners × 4 speeds,
+1 s runs), as ``scripts/table4_accuracy.py`` writes it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flutter_env.config import resolve_params
+from flutter_env.model.assembly import FinActuatorSystem
+from flutter_env.model.friction import TABLE4_RANGES
+from flutter_env.sim import _kernels as kr
+from flutter_env.sim.accuracy import (
+    LCO_TOL,
+    SPEED_FACTORS,
+    TRAJECTORY_TOL,
+    compare_case,
+    corner_by_name,
+    flutter_speed,
+    meets_bar,
+    table4_corners,
+)
+from flutter_env.sim.batch import BatchStepper
+from flutter_env.sim.fast import (
+    DEFAULT_LEVELS,
+    DEFAULT_SUBSTEP,
+    REFINE_OMEGA_TAU,
+    FastStepper,
+    fin_inertia,
+    refinement_level,
+    simulate_fast,
+)
+from flutter_env.sim.reference import simulate_reference
+
+V_F = 767.0  # flutter-env flutter --method eig on the default model (checked in test_flutter_speed)
+#: The soft corner: σ0 at its minimum; σ1, σ2, F_s, V_s at their maxima; F_c at its minimum.
+SOFT = ["friction.sigma0=10.23", "friction.sigma1=45.2", "friction.sigma2=1.819", "friction.Fs=8.558",
+        "friction.Vs=88.1", "friction.Fc=0.001895"]
+
+
+def _check(row: dict) -> None:
+    assert row["max_rel_error"] <= TRAJECTORY_TOL, row
+    assert row["class_fast"] == row["class_reference"], row
+    if row["class_reference"] == "LCO":
+        assert row["amplitude_rel_diff"] <= LCO_TOL and row["frequency_rel_diff"] <= LCO_TOL, row
+    assert meets_bar(row)
+
+
+def test_flutter_speed():
+    assert flutter_speed() == pytest.approx(V_F, abs=1.0)
+
+
+def test_refinement_policy():
+    """k is the smallest with √(σ0/J)·h/2^k <= REFINE_OMEGA_TAU; none at the nominal sheet."""
+    system = FinActuatorSystem(resolve_params())
+    J = fin_inertia(system)
+    assert J == pytest.approx(0.0105, rel=0.05)
+    h = DEFAULT_SUBSTEP
+    assert refinement_level(300.0, True, h, J, DEFAULT_LEVELS) == 0
+    assert refinement_level(6.5e4, False, h, J, DEFAULT_LEVELS) == 0
+    for s0 in (300.0, 1e3, 6.5e3, 6.5e4):
+        k = refinement_level(s0, True, h, J, DEFAULT_LEVELS)
+        w = math.sqrt(s0 / J)
+        assert w * h / 2**k <= REFINE_OMEGA_TAU
+        assert k == 0 or w * h / 2 ** (k - 1) > REFINE_OMEGA_TAU
+    assert refinement_level(TABLE4_RANGES["sigma0"][1], True, h, J, DEFAULT_LEVELS) == 4
+    assert refinement_level(TABLE4_RANGES["sigma0"][1], True, h, J, 2) == 2  # capped by the levels
+
+
+def test_refined_batch_equals_single_bit_for_bit():
+    """A batch mixing σ0 = 300 (k = 0) and 6.5e4 (k = 4) equals the single-trajectory stepper."""
+    system = FinActuatorSystem(resolve_params())
+    s0 = np.array([300.0, 6.5e4, 6.5e4, 300.0])
+    bs = BatchStepper(system, np.full(4, 690.0), friction={"sigma0": s0})
+    assert list(bs.TP[:, kr.TP_REF]) == [0, 4, 4, 0]
+    bs.reset(delta0=math.radians(1.0))
+    singles = [FastStepper(system, 690.0, friction={"sigma0": float(v)}) for v in s0]
+    for st in singles:
+        st.reset(delta0=math.radians(1.0))
+    for _ in range(40):
+        bs.step()
+        for st in singles:
+            st.step(bs.n_sub)
+    for b, st in enumerate(singles):
+        assert np.array_equal(bs.X[b], st.x)
+        assert bs.FS[b, kr.FS_EW] == st.fs[kr.FS_EW]
+    assert singles[1].effective_substep == DEFAULT_SUBSTEP / 16
+
+
+@pytest.mark.parametrize(("corner", "factor", "duration"), [("sigma0_max", 0.9, 0.5), ("stiff", 1.0, 0.3)])
+def test_stiff_corners_meet_the_bar(corner, factor, duration):
+    """The corners that need the refinement, short runs (the full table is the slow test)."""
+    row = compare_case(corner_by_name(corner), factor * V_F, duration)
+    assert row["refinement"] == 4
+    _check(row)
+
+
+def test_friction_work_soft_corner_diverging():
+    """Soft corner at 1150 m/s diverges; the friction work is the integrator's, not a sample artefact.
+
+    Before: -848 J (a trapezoid through one end-of-step torque of -1.16e5 N·m, Eq. 13's σ1 ż at a
+    bristle relaxing at ~1e6 /s). Now: never below -σ0 z²/2 (here: never negative), within 2 % of a
+    finely sampled reference up to 1 ms before the divergence, no sample past it.
+    """
+    system = FinActuatorSystem(resolve_params(sets=SOFT))
+    d0 = math.radians(1.0)
+    fast = simulate_fast(system, 1150.0, 0.2, d0)
+    assert fast.diverged and fast.t[-1] <= fast.t_diverged
+    assert np.all(np.abs(fast.delta) <= math.radians(10.0))
+    storage = system.params.friction.sigma0 * fast.states[:, -1] ** 2 / 2
+    assert np.all(fast.friction_work >= -storage - 1e-12)
+    ref = simulate_reference(system, 1150.0, fast.t_diverged - 1e-3, d0, output_dt=1e-5)
+    e_ref = np.concatenate([[0.0], np.cumsum(0.5 * (ref.friction_power[1:] + ref.friction_power[:-1])
+                                              * np.diff(ref.t))])
+    for t in (0.05, 0.1, 0.15, fast.t_diverged - 1e-3):
+        i = int(np.argmin(np.abs(fast.t - t)))
+        j = int(np.argmin(np.abs(ref.t - fast.t[i])))
+        assert abs(ref.t[j] - fast.t[i]) < 1e-8
+        assert fast.friction_work[i] == pytest.approx(e_ref[j], rel=0.02)
+
+
+def test_friction_work_matches_the_reference_on_an_lco():
+    """Nominal sheet, freeplay LCO at 1.25 V_f: work within 0.5 % of the reference's ∫T_f δ̇ dt."""
+    system = FinActuatorSystem(resolve_params())
+    d0 = math.radians(1.0)
+    fast = simulate_fast(system, 1.25 * V_F, 0.3, d0)
+    ref = simulate_reference(system, 1.25 * V_F, 0.3, d0, output_dt=2.5e-5)
+    e_ref = np.trapezoid(ref.friction_power, ref.t)
+    assert e_ref > 0
+    assert fast.friction_work[-1] == pytest.approx(e_ref, rel=5e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("factor", SPEED_FACTORS)
+@pytest.mark.parametrize("corner", [c.name for c in table4_corners()])
+def test_table4_corner(corner, factor):
+    """Every corner of Table 4 at 0.9-1.25 V_f, 1 s runs (issue 10, item 1)."""
+    _check(compare_case(corner_by_name(corner), round(factor * V_F, 3), 1.0))
