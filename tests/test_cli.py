@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from flutter_env.cli import main, onset_speed, parse_speeds
+from flutter_env.sim.metrics import CLASSES
 
 
 def run_json(capsys, *argv):
@@ -38,7 +39,7 @@ def test_flutter_eig_json(capsys):
 def test_simulate_reference_json_and_files(capsys, tmp_path):
     data = run_json(capsys, "simulate", "--speed", "600", "--duration", "0.3", "--integrator", "reference",
                     "--friction", "none", "--out", str(tmp_path))
-    assert data["classification"] in ("converged", "LCO", "diverged")
+    assert data["classification"] in CLASSES
     assert data["freeplay_deg"] == pytest.approx(0.2) and data["friction"] == "none"
     for key in ("amplitude_deg", "amplitude_over_e", "frequency_hz", "mean_friction_power_w", "wall_time_s"):
         assert key in data

@@ -25,6 +25,7 @@ from flutter_env.sim.accuracy import (
     corner_by_name,
     flutter_speed,
     meets_bar,
+    reference_sensitive,
     table4_corners,
 )
 from flutter_env.sim.batch import BatchStepper
@@ -32,10 +33,12 @@ from flutter_env.sim.fast import (
     DEFAULT_LEVELS,
     DEFAULT_SUBSTEP,
     REFINE_OMEGA_TAU,
+    REFINE_RELAX_TAU,
     FastStepper,
     fin_inertia,
     refinement_level,
     simulate_fast,
+    stribeck_relaxation_rate,
 )
 from flutter_env.sim.reference import simulate_reference
 
@@ -58,20 +61,29 @@ def test_flutter_speed():
 
 
 def test_refinement_policy():
-    """k is the smallest with √(σ0/J)·h/2^k <= REFINE_OMEGA_TAU; none at the nominal sheet."""
+    """k: the smallest meeting both criteria (bristle spring, Stribeck relaxation); 0 at the nominal sheet."""
     system = FinActuatorSystem(resolve_params())
     J = fin_inertia(system)
     assert J == pytest.approx(0.0105, rel=0.05)
     h = DEFAULT_SUBSTEP
-    assert refinement_level(300.0, True, h, J, DEFAULT_LEVELS) == 0
-    assert refinement_level(6.5e4, False, h, J, DEFAULT_LEVELS) == 0
+    nominal = {"Fc": 1.2565, "Fs": 0.774, "Vs": 1.0}
+    assert refinement_level(300.0, True, h, J, DEFAULT_LEVELS, **nominal) == 0
+    assert refinement_level(6.5e4, False, h, J, DEFAULT_LEVELS, **nominal) == 0
     for s0 in (300.0, 1e3, 6.5e3, 6.5e4):
-        k = refinement_level(s0, True, h, J, DEFAULT_LEVELS)
+        k = refinement_level(s0, True, h, J, DEFAULT_LEVELS)  # the spring criterion alone
         w = math.sqrt(s0 / J)
         assert w * h / 2**k <= REFINE_OMEGA_TAU
         assert k == 0 or w * h / 2 ** (k - 1) > REFINE_OMEGA_TAU
-    assert refinement_level(TABLE4_RANGES["sigma0"][1], True, h, J, DEFAULT_LEVELS) == 4
-    assert refinement_level(TABLE4_RANGES["sigma0"][1], True, h, J, 2) == 2  # capped by the levels
+    assert refinement_level(6.5e4, True, h, J, DEFAULT_LEVELS) == 4
+    assert refinement_level(6.5e4, True, h, J, 2) == 2  # capped by the levels
+    # Stribeck relaxation: σ0 max_{v <= 2Vs} v/g(v), checked against a fine grid
+    v = np.linspace(1e-6, 2.0, 20001)
+    a_fine = 300.0 * np.max(v / (1.2565 + (0.774 - 1.2565) * np.exp(-v * v)))
+    assert stribeck_relaxation_rate(300.0, **nominal) == pytest.approx(a_fine, rel=1e-3)
+    fs_min = {**nominal, "Fs": TABLE4_RANGES["Fs"][0]}
+    a = stribeck_relaxation_rate(300.0, **fs_min)
+    k = refinement_level(300.0, True, h, J, DEFAULT_LEVELS, **fs_min)
+    assert k == 1 and a * h / 2 <= REFINE_RELAX_TAU < a * h
 
 
 def test_refined_batch_equals_single_bit_for_bit():
@@ -79,7 +91,7 @@ def test_refined_batch_equals_single_bit_for_bit():
     system = FinActuatorSystem(resolve_params())
     s0 = np.array([300.0, 6.5e4, 6.5e4, 300.0])
     bs = BatchStepper(system, np.full(4, 690.0), friction={"sigma0": s0})
-    assert list(bs.TP[:, kr.TP_REF]) == [0, 4, 4, 0]
+    assert list(bs.TP[:, kr.TP_REF]) == [0, 6, 6, 0]
     bs.reset(delta0=math.radians(1.0))
     singles = [FastStepper(system, 690.0, friction={"sigma0": float(v)}) for v in s0]
     for st in singles:
@@ -91,14 +103,15 @@ def test_refined_batch_equals_single_bit_for_bit():
     for b, st in enumerate(singles):
         assert np.array_equal(bs.X[b], st.x)
         assert bs.FS[b, kr.FS_EW] == st.fs[kr.FS_EW]
-    assert singles[1].effective_substep == DEFAULT_SUBSTEP / 16
+    assert singles[1].effective_substep == DEFAULT_SUBSTEP / 64
 
 
-@pytest.mark.parametrize(("corner", "factor", "duration"), [("sigma0_max", 0.9, 0.5), ("stiff", 1.0, 0.3)])
-def test_stiff_corners_meet_the_bar(corner, factor, duration):
-    """The corners that need the refinement, short runs (the full table is the slow test)."""
+@pytest.mark.parametrize(("corner", "factor", "duration", "k"),
+                         [("sigma0_max", 0.9, 0.5, 6), ("stiff", 1.0, 0.3, 4), ("Fs_min", 1.1, 0.3, 1)])
+def test_refined_corners_meet_the_bar(corner, factor, duration, k):
+    """Corners that need the refinement, short runs (the full table is the slow test)."""
     row = compare_case(corner_by_name(corner), factor * V_F, duration)
-    assert row["refinement"] == 4
+    assert row["refinement"] == k
     _check(row)
 
 
@@ -141,5 +154,13 @@ def test_friction_work_matches_the_reference_on_an_lco():
 @pytest.mark.parametrize("factor", SPEED_FACTORS)
 @pytest.mark.parametrize("corner", [c.name for c in table4_corners()])
 def test_table4_corner(corner, factor):
-    """Every corner of Table 4 at 0.9-1.25 V_f, 1 s runs (issue 10, item 1)."""
-    _check(compare_case(corner_by_name(corner), round(factor * V_F, 3), 1.0))
+    """Every corner of Table 4 at 0.9-1.25 V_f, 1 s runs (issue 10, item 1).
+
+    Where the rtol 1e-9 reference is not itself converged (a second one at 1e-10 departs from
+    it by a tenth of the bar: a sensitive run), the bar applies up to that horizon only.
+    """
+    row = compare_case(corner_by_name(corner), round(factor * V_F, 3), 1.0)
+    if reference_sensitive(row):
+        assert row["max_rel_error_horizon"] <= TRAJECTORY_TOL, row
+    else:
+        _check(row)

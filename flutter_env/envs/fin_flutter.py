@@ -214,7 +214,8 @@ class FinFlutterEnv(gym.Env):
         info = {"reward_terms": {k: float(v[0]) for k, v in terms.items()}, "friction_power_w": p_f,
                 "friction_energy_j": self._energy, "fin_angle_deg": math.degrees(X[0, self._ix.d]),
                 "command_deg": math.degrees(cmd), "voltage_aug_v": u_aug,
-                "n_clipped_actions": self._n_clipped, "t": sinfo["t"]}
+                "n_clipped_actions": self._n_clipped, "t": sinfo["t"],
+                "substep_s": self._stepper.effective_substep}
         terminated = bool(sinfo["diverged"] or not finite)
         if terminated:
             reward -= cfg.reward.divergence_penalty

@@ -169,7 +169,8 @@ class FinFlutterVectorEnv(VectorEnv):
         self._push(rows, Xc, a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)])
         info = {f"reward_{k}": terms[k] for k in REWARD_KEYS}
         info.update(friction_power_w=p_f, friction_energy_j=self._energy.copy(),
-                    fin_angle_deg=np.degrees(Xc[:, self._ix.d]), n_clipped_actions=self._n_clipped.copy())
+                    fin_angle_deg=np.degrees(Xc[:, self._ix.d]), n_clipped_actions=self._n_clipped.copy(),
+                    substep_s=bs.effective_substep)
         done = terminated | truncated
         if done.any():
             reasons = np.full(N, "", dtype=object)

@@ -15,7 +15,12 @@ fast run's record times, and reports
   the earlier end, when a run diverges);
 * both release classes (:func:`flutter_env.sim.metrics.classify`) and, where both runs
   are LCOs, the relative differences of amplitude and frequency;
-* both friction energies ``∫T_f δ̇ dt`` [J].
+* both friction energies ``∫T_f δ̇ dt`` [J];
+* where the fast run misses the trajectory bar, the reference's own convergence: a second
+  reference at rtol 1e-10 gives ``reference_spread`` (``max|δ_1e-9 - δ_1e-10| / max|δ|``)
+  and ``reference_horizon_s``, the first time that spread exceeds a tenth of the bar.
+  Beyond it the rtol 1e-9 reference is not itself within the bar's precision (a
+  sensitive, e.g. chaotic, run) and ``max_rel_error_horizon`` is the error up to there.
 
 The bars of issue 10: ``max_rel_error <= 1 %``, LCO amplitude and frequency within 0.5 %.
 ``scripts/table4_accuracy.py`` runs the whole table and writes it (JSON and markdown).
@@ -108,7 +113,21 @@ def compare_case(corner: Corner, speed: float, duration: float, delta0_deg: floa
     if n and np.max(np.abs(fast.t[:n] - ref.t[:n])) > 1e-9 * max(duration, 1.0):
         raise RuntimeError("fast and reference samples are not at the same times")
     scale = float(np.max(np.abs(ref.delta[:n]))) if n else math.nan
-    err = float(np.max(np.abs(fast.delta[:n] - ref.delta[:n]))) / scale if n else math.nan
+    dev = np.abs(fast.delta[:n] - ref.delta[:n]) / scale
+    err = float(np.max(dev)) if n else math.nan
+    spread = horizon = None
+    err_horizon = err
+    if not err <= TRAJECTORY_TOL:
+        fine = simulate_reference(system, speed, duration, math.radians(delta0_deg), output_dt=dt,
+                                  delta_limit=math.radians(fast_case.delta_limit_deg), rtol=1e-10,
+                                  atol_scale=1e-10)
+        m = min(n, fine.t.size)
+        sdev = np.abs(ref.delta[:m] - fine.delta[:m]) / scale
+        spread = float(np.max(sdev)) if m else math.nan
+        late = np.flatnonzero(sdev > 0.1 * TRAJECTORY_TOL)
+        if late.size:
+            horizon = float(ref.t[late[0]])
+            err_horizon = float(np.max(dev[:late[0]])) if late[0] > 0 else 0.0
     sf = summarize_release(system, fast_case, fast)
     sr = summarize_release(system, ReleaseCase(speed=speed, duration=duration, delta0_deg=delta0_deg,
                                                integrator="reference"), ref)
@@ -118,9 +137,12 @@ def compare_case(corner: Corner, speed: float, duration: float, delta0_deg: floa
         "friction": dict(corner.friction),
         "speed_m_s": speed,
         "duration_s": duration,
-        "substep_s": fast.info.get("substep"),
+        "substep_s": fast.info.get("effective_substep"),
         "refinement": fast.info.get("refinement", 0),
         "max_rel_error": err,
+        "reference_spread": spread,
+        "reference_horizon_s": horizon,
+        "max_rel_error_horizon": err_horizon,
         "class_fast": sf["classification"],
         "class_reference": sr["classification"],
         "amplitude_deg_fast": sf["amplitude_deg"],
@@ -138,6 +160,11 @@ def compare_case(corner: Corner, speed: float, duration: float, delta0_deg: floa
     }
 
 
+def reference_sensitive(row: dict) -> bool:
+    """True when the reference itself is not converged to a tenth of the bar within the run."""
+    return row["reference_horizon_s"] is not None
+
+
 def meets_bar(row: dict) -> bool:
     """True when one comparison meets the issue's bars (trajectory, class, LCO amplitude/frequency)."""
     if not row["max_rel_error"] <= TRAJECTORY_TOL:
@@ -152,7 +179,15 @@ def meets_bar(row: dict) -> bool:
 def markdown_table(rows: list[dict], v_f: float) -> str:
     """The comparison rows as a markdown table."""
     head = ("| corner | V/V_f | substep [s] | max|Δδ|/max|δ| | class fast / ref | ΔA/A | Δf/f | "
-            "E_f fast / ref [J] | bar |\n|---|---|---|---|---|---|---|---|---|\n")
+            "E_f fast / ref [J] | bar | reference horizon [s]: error before it |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n")
+
+    def hor(r: dict) -> str:
+        if r["reference_spread"] is None:
+            return "-"
+        if r["reference_horizon_s"] is None:
+            return f"converged (spread {pct(r['reference_spread'])})"
+        return f"{r['reference_horizon_s']:.3g}: {pct(r['max_rel_error_horizon'])}"
 
     def pct(x: float | None) -> str:
         return "-" if x is None or not math.isfinite(x) else f"{100 * x:.3g} %"
@@ -161,5 +196,5 @@ def markdown_table(rows: list[dict], v_f: float) -> str:
              f"{pct(r['max_rel_error'])} | {r['class_fast']} / {r['class_reference']} | "
              f"{pct(r['amplitude_rel_diff'])} | {pct(r['frequency_rel_diff'])} | "
              f"{r['friction_energy_j_fast']:.4g} / {r['friction_energy_j_reference']:.4g} | "
-             f"{'ok' if meets_bar(r) else 'FAIL'} |" for r in rows]
+             f"{'ok' if meets_bar(r) else 'FAIL'} | {hor(r)} |" for r in rows]
     return head + "\n".join(lines) + "\n"

@@ -271,6 +271,16 @@ class BatchStepper:
         return self.FS[:, kr.FS_TDIV]
 
     @property
+    def effective_substep(self) -> np.ndarray:
+        """Integration step of each trajectory [s]: ``substep / 2^k_ref`` (automatic refinement)."""
+        return self.substep / 2.0 ** self.TP[:, kr.TP_REF]
+
+    @property
+    def friction_work(self) -> np.ndarray:
+        """Work of the friction sheet since each reset [J], as integrated (:func:`kr.friction_work`)."""
+        return self.FS[:, kr.FS_EW]
+
+    @property
     def n_events(self) -> np.ndarray:
         """Located switches (freeplay + saturation) since reset."""
         return self.IS[:, kr.IS_NFP] + self.IS[:, kr.IS_NSAT]

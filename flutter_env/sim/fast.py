@@ -45,9 +45,21 @@ relative differences of the oscillation amplitude / frequency of the last 0.25 s
 0.5 s runs): linear below/above flutter ~1e-8; freeplay LCO at δ0 = 0.5, 1, 2° ~1e-7;
 freeplay with nominal friction, σ0 ×0.1, Fc ×10 ≤ 5e-4 / 1e-4 (second order: ÷4 at
 ``h/2``); σ1 ×10 (no oscillation: the fin sticks) trajectory within 7e-4; growth rate
-at 1.02 V_f within 1e-4 of ``Re λ``. With σ0 at the top of Table 4 the integrator is
-stable (steps up to 1 ms tried) but stick-slip creep makes the trajectory sensitive:
-it converges to the reference only slowly as ``h`` shrinks.
+at 1.02 V_f within 1e-4 of ``Re λ``.
+
+* **Automatic refinement** (:func:`refinement_level`). The bristle spring σ0 is an input,
+  not part of ``A``: with σ0 at the top of Table 4 the fin rings on it in stick at
+  ``ω_b = √(σ0/J) ≈ 2.5e3`` rad/s and the creep it drives is resolved only for small
+  ``ω_b τ`` (max|Δδ|/max|δ| at 0.9 V_f: 17 % at the default substep, 0.23 % at h/16).
+  Each trajectory therefore takes every substep as ``2^k`` pieces of the matrix level
+  ``k`` (``tp[TP_REF]``), ``k`` the smallest with ``ω_b h/2^k <= 0.05`` and the Stribeck
+  relaxation ``a_S h/2^k <= 0.3``: 0 for the nominal sheet (the benchmark), 6 at
+  σ0 = 6.5e4. Control steps, recording and step counts stay per substep; single,
+  batched and env paths share it bit for bit.
+  ``scripts/table4_accuracy.py`` (docs/table4_accuracy.md) measures every corner.
+* **Friction work** (:func:`flutter_env.sim._kernels.friction_work`): ``∫T_f δ̇ dt`` is summed
+  per piece from the friction input the integrator applied (``friction_work`` of the
+  trajectory, ``friction_energy_j`` of the summaries), not from sampled torques.
 """
 
 from __future__ import annotations
@@ -341,6 +353,11 @@ def trajectory_params(system: FinActuatorSystem, *, freeplay: float | None = Non
 #: max|Δδ|/max|δ| 17 % at ω_b τ = 0.62, 3.2 % at 0.16, 0.8 % at 0.078, 0.23 % at 0.039;
 #: the nominal sheet (σ0 = 300) has 0.042 at the default substep.
 REFINE_OMEGA_TAU = 0.05
+#: Largest ``a_S τ`` (``a_S`` the fastest bristle relaxation of the Stribeck region, see
+#: :func:`stribeck_relaxation_rate`) taken without refinement. Measured at F_s = 3.1e-3
+#: (a_S h = 0.60), 1.1 V_f: LCO amplitude 0.65 % off the reference at h, 0.12 % at h/2,
+#: 0.03 % at h/4; the nominal sheet has a_S h = 0.12.
+REFINE_RELAX_TAU = 0.3
 #: Most refinement levels the policy asks for (at most the matrix levels, :data:`DEFAULT_LEVELS`).
 MAX_REFINEMENT = 6
 
@@ -350,22 +367,37 @@ def fin_inertia(system: FinActuatorSystem) -> float:
     return float(system.fin.mass[-1, -1])
 
 
-def refinement_level(sigma0: float, enabled: bool, substep: float, inertia: float, levels: int) -> int:
+def stribeck_relaxation_rate(sigma0: float, Fc: float, Fs: float, Vs: float) -> float:
+    """``a_S = σ0 max_{0 < v <= 2V_s} v/g(v)`` [1/s]: the fastest bristle relaxation where ``g`` varies.
+
+    Beyond ``2V_s`` ``g ≈ F_c`` is flat (``e^{-4} = 2 %``) and the frozen-``v`` bristle
+    solution is exact whatever the rate; inside, ``g(v)`` changes within a step. The maximum
+    is taken on 64 points of ``(0, 2V_s]`` (``v/g`` is smooth; enough for a step policy).
+    """
+    v = np.linspace(0.0, 2.0 * Vs, 65)[1:]
+    return float(sigma0 * np.max(v / (Fc + (Fs - Fc) * np.exp(-((v / Vs) ** 2)))))
+
+
+def refinement_level(sigma0: float, enabled: bool, substep: float, inertia: float, levels: int,
+                     Fc: float = 0.0, Fs: float = 0.0, Vs: float = 0.0) -> int:
     """Refinement ``k`` of the automatic substep ``h/2^k`` for one trajectory's friction sheet.
 
     The bristle spring σ0 is the one stiff part the kernels treat as an input, not inside
     the exact ``e^{Ah}`` (the fork contact ``k_c L²`` is in ``A``): in stick the fin rings on
     it at ``ω_b = √(σ0/J)`` [rad/s], and the ETD2 step resolves that ringing, and the creep it
-    drives, only for ``ω_b τ`` small. ``k`` is the smallest with
-    ``ω_b h/2^k <= REFINE_OMEGA_TAU`` (0 without friction), capped at
-    ``min(MAX_REFINEMENT, levels)``. The bristle relaxation ``σ0|v|/g`` is integrated
-    exactly for the frozen velocity and needs no criterion of its own (measured over Table 4).
+    drives, only for ``ω_b τ`` small. In the Stribeck region the bristle relaxes at up to
+    ``a_S`` (:func:`stribeck_relaxation_rate`, given ``Fc, Fs, Vs``) while ``g(v)`` changes
+    within the step. ``k`` is the smallest with ``ω_b h/2^k <= REFINE_OMEGA_TAU`` and
+    ``a_S h/2^k <= REFINE_RELAX_TAU`` (0 without friction), capped at
+    ``min(MAX_REFINEMENT, levels)``.
     """
     if not enabled:
         return 0
     wt = math.sqrt(sigma0 / inertia) * substep
+    at = stribeck_relaxation_rate(sigma0, Fc, Fs, Vs) * substep if Vs > 0 else 0.0
     k = 0
-    while wt > REFINE_OMEGA_TAU * (1 << k) and k < min(MAX_REFINEMENT, int(levels)):
+    while (wt > REFINE_OMEGA_TAU * (1 << k) or at > REFINE_RELAX_TAU * (1 << k)) \
+            and k < min(MAX_REFINEMENT, int(levels)):
         k += 1
     return k
 
@@ -375,7 +407,8 @@ def set_refinement(tp: np.ndarray, system: FinActuatorSystem, substep: float, le
     rows = tp.reshape(-1, kr.N_TP)
     J = fin_inertia(system)
     for row in rows:
-        row[kr.TP_REF] = refinement_level(float(row[kr.TP_S0]), bool(row[kr.TP_EN]), substep, J, levels)
+        row[kr.TP_REF] = refinement_level(float(row[kr.TP_S0]), bool(row[kr.TP_EN]), substep, J, levels,
+                                          float(row[kr.TP_FC]), float(row[kr.TP_FS]), float(row[kr.TP_VS]))
     return tp
 
 

@@ -114,6 +114,9 @@ def summarize_release(system: FinActuatorSystem, case: ReleaseCase, tr: Trajecto
         "wall_time_s": tr.wall_time,
         "realtime_factor": sim_time / tr.wall_time if tr.wall_time > 0 else None,
         "n_switches": tr.n_events,
+        # the fast integrator's automatic substep (fast.refinement_level); null for the reference
+        "substep_s": tr.info.get("effective_substep"),
+        "substep_refinement": tr.info.get("refinement"),
     }
 
 
