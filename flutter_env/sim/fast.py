@@ -367,48 +367,58 @@ def fin_inertia(system: FinActuatorSystem) -> float:
     return float(system.fin.mass[-1, -1])
 
 
-def stribeck_relaxation_rate(sigma0: float, Fc: float, Fs: float, Vs: float) -> float:
+def stribeck_relaxation_rate(sigma0, Fc, Fs, Vs):
     """``a_S = σ0 max_{0 < v <= 2V_s} v/g(v)`` [1/s]: the fastest bristle relaxation where ``g`` varies.
 
     Beyond ``2V_s`` ``g ≈ F_c`` is flat (``e^{-4} = 2 %``) and the frozen-``v`` bristle
     solution is exact whatever the rate; inside, ``g(v)`` changes within a step. The maximum
     is taken on 64 points of ``(0, 2V_s]`` (``v/g`` is smooth; enough for a step policy).
+    Scalars or arrays (one value per trajectory).
     """
-    v = np.linspace(0.0, 2.0 * Vs, 65)[1:]
-    return float(sigma0 * np.max(v / (Fc + (Fs - Fc) * np.exp(-((v / Vs) ** 2)))))
+    s0, fc, fs, vs = (np.asarray(x, dtype=float)[..., None] for x in (sigma0, Fc, Fs, Vs))
+    u = np.linspace(0.0, 2.0, 65)[1:]
+    v = vs * u
+    rate = s0[..., 0] * np.max(v / (fc + (fs - fc) * np.exp(-u * u)), axis=-1)
+    return float(rate) if rate.ndim == 0 else rate
 
 
-def refinement_level(sigma0: float, enabled: bool, substep: float, inertia: float, levels: int,
-                     Fc: float = 0.0, Fs: float = 0.0, Vs: float = 0.0) -> int:
-    """Refinement ``k`` of the automatic substep ``h/2^k`` for one trajectory's friction sheet.
+def refinement_levels(sigma0, enabled, substep: float, inertia: float, levels: int, Fc=0.0, Fs=0.0,
+                      Vs=0.0) -> np.ndarray:
+    """Refinement ``k`` of the automatic substep ``h/2^k``, per trajectory (arrays or scalars).
 
     The bristle spring σ0 is the one stiff part the kernels treat as an input, not inside
     the exact ``e^{Ah}`` (the fork contact ``k_c L²`` is in ``A``): in stick the fin rings on
     it at ``ω_b = √(σ0/J)`` [rad/s], and the ETD2 step resolves that ringing, and the creep it
     drives, only for ``ω_b τ`` small. In the Stribeck region the bristle relaxes at up to
-    ``a_S`` (:func:`stribeck_relaxation_rate`, given ``Fc, Fs, Vs``) while ``g(v)`` changes
-    within the step. ``k`` is the smallest with ``ω_b h/2^k <= REFINE_OMEGA_TAU`` and
-    ``a_S h/2^k <= REFINE_RELAX_TAU`` (0 without friction), capped at
+    ``a_S`` (:func:`stribeck_relaxation_rate`, given ``Fc, Fs, Vs``; skipped where ``Vs = 0``)
+    while ``g(v)`` changes within the step. ``k`` is the smallest with
+    ``ω_b h/2^k <= REFINE_OMEGA_TAU`` and ``a_S h/2^k <= REFINE_RELAX_TAU``, i.e.
+    ``k = max(0, ⌈log2(x/θ)⌉)`` of each ratio; 0 without friction; capped at
     ``min(MAX_REFINEMENT, levels)``.
     """
-    if not enabled:
-        return 0
-    wt = math.sqrt(sigma0 / inertia) * substep
-    at = stribeck_relaxation_rate(sigma0, Fc, Fs, Vs) * substep if Vs > 0 else 0.0
-    k = 0
-    while (wt > REFINE_OMEGA_TAU * (1 << k) or at > REFINE_RELAX_TAU * (1 << k)) \
-            and k < min(MAX_REFINEMENT, int(levels)):
-        k += 1
-    return k
+    s0 = np.asarray(sigma0, dtype=float)
+    vs = np.asarray(Vs, dtype=float)
+    wt = np.sqrt(s0 / inertia) * substep / REFINE_OMEGA_TAU
+    on = vs > 0  # Stribeck criterion given (placeholders 1.0 elsewhere: no division by zero)
+    a_s = stribeck_relaxation_rate(s0, np.where(on, Fc, 1.0), np.where(on, Fs, 1.0), np.where(on, vs, 1.0))
+    at = np.where(on, a_s, 0.0) * substep / REFINE_RELAX_TAU
+    k = np.ceil(np.log2(np.maximum(np.maximum(wt, at), 1.0)))
+    k = np.minimum(k, min(MAX_REFINEMENT, int(levels)))
+    return np.where(np.asarray(enabled, dtype=bool), k, 0.0)
+
+
+def refinement_level(sigma0: float, enabled: bool, substep: float, inertia: float, levels: int,
+                     Fc: float = 0.0, Fs: float = 0.0, Vs: float = 0.0) -> int:
+    """:func:`refinement_levels` of one trajectory."""
+    return int(refinement_levels(sigma0, enabled, substep, inertia, levels, Fc, Fs, Vs))
 
 
 def set_refinement(tp: np.ndarray, system: FinActuatorSystem, substep: float, levels: int) -> np.ndarray:
-    """Write :func:`refinement_level` into ``tp[TP_REF]`` (one vector or rows of many); returns ``tp``."""
+    """Write :func:`refinement_levels` into ``tp[TP_REF]`` (one vector or rows of many); returns ``tp``."""
     rows = tp.reshape(-1, kr.N_TP)
-    J = fin_inertia(system)
-    for row in rows:
-        row[kr.TP_REF] = refinement_level(float(row[kr.TP_S0]), bool(row[kr.TP_EN]), substep, J, levels,
-                                          float(row[kr.TP_FC]), float(row[kr.TP_FS]), float(row[kr.TP_VS]))
+    rows[:, kr.TP_REF] = refinement_levels(rows[:, kr.TP_S0], rows[:, kr.TP_EN] != 0, substep,
+                                           fin_inertia(system), levels, rows[:, kr.TP_FC], rows[:, kr.TP_FS],
+                                           rows[:, kr.TP_VS])
     return tp
 
 
