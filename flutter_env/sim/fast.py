@@ -53,7 +53,7 @@ at 1.02 V_f within 1e-4 of ``Re λ``.
   ``ω_b τ`` (max|Δδ|/max|δ| at 0.9 V_f: 17 % at the default substep, 0.23 % at h/16).
   Each trajectory therefore takes every substep as ``2^k`` pieces of the matrix level
   ``k`` (``tp[TP_REF]``), ``k`` the smallest with ``ω_b h/2^k <= 0.05`` and the Stribeck
-  relaxation ``a_S h/2^k <= 0.3``: 0 for the nominal sheet (the benchmark), 6 at
+  relaxation ``D a_S h/2^k <= 0.5``: 0 for the nominal sheet (the benchmark), 5 at
   σ0 = 6.5e4. Control steps, recording and step counts stay per substep; single,
   batched and env paths share it bit for bit.
   ``scripts/table4_accuracy.py`` (docs/table4_accuracy.md) measures every corner.
@@ -353,11 +353,13 @@ def trajectory_params(system: FinActuatorSystem, *, freeplay: float | None = Non
 #: max|Δδ|/max|δ| 17 % at ω_b τ = 0.62, 3.2 % at 0.16, 0.8 % at 0.078, 0.23 % at 0.039;
 #: the nominal sheet (σ0 = 300) has 0.042 at the default substep.
 REFINE_OMEGA_TAU = 0.05
-#: Largest ``a_S τ`` (``a_S`` the fastest bristle relaxation of the Stribeck region, see
-#: :func:`stribeck_relaxation_rate`) taken without refinement. Measured at F_s = 3.1e-3
-#: (a_S h = 0.60), 1.1 V_f: LCO amplitude 0.65 % off the reference at h, 0.12 % at h/2,
-#: 0.03 % at h/4; the nominal sheet has a_S h = 0.12.
-REFINE_RELAX_TAU = 0.3
+#: Largest ``D a_S τ`` (``a_S`` the fastest bristle relaxation of the Stribeck region, see
+#: :func:`stribeck_relaxation_rate`; ``D = |F_s - F_c|/max(F_s, F_c)`` the depth of the Stribeck
+#: curve) taken without refinement. Calibrated on two measured sheets: F_s = 3.1e-3
+#: (D a_S h = 0.60), 1.1 V_f: LCO amplitude 0.65 % off the reference at h, 0.12 % at h/2,
+#: 0.03 % at h/4; the "light" design (F_c, F_s x0.1, D a_S h = 0.46): max|Δδ|/max|δ| 0.05 %
+#: at 0.9 V_f and 0.19 % at 1.25 V_f at h. The nominal sheet has 0.046.
+REFINE_RELAX_TAU = 0.5
 #: Most refinement levels the policy asks for (at most the matrix levels, :data:`DEFAULT_LEVELS`).
 MAX_REFINEMENT = 6
 
@@ -391,8 +393,10 @@ def refinement_levels(sigma0, enabled, substep: float, inertia: float, levels: i
     it at ``ω_b = √(σ0/J)`` [rad/s], and the ETD2 step resolves that ringing, and the creep it
     drives, only for ``ω_b τ`` small. In the Stribeck region the bristle relaxes at up to
     ``a_S`` (:func:`stribeck_relaxation_rate`, given ``Fc, Fs, Vs``; skipped where ``Vs = 0``)
-    while ``g(v)`` changes within the step. ``k`` is the smallest with
-    ``ω_b h/2^k <= REFINE_OMEGA_TAU`` and ``a_S h/2^k <= REFINE_RELAX_TAU``, i.e.
+    while ``g(v)`` changes within the step, which the frozen-velocity bristle solution misses
+    in proportion to the depth ``D = |F_s - F_c|/max(F_s, F_c)`` of the curve (a relative
+    torque error). ``k`` is the smallest with ``ω_b h/2^k <= REFINE_OMEGA_TAU`` and
+    ``D a_S h/2^k <= REFINE_RELAX_TAU``, i.e.
     ``k = max(0, ⌈log2(x/θ)⌉)`` of each ratio; 0 without friction; capped at
     ``min(MAX_REFINEMENT, levels)``.
     """
@@ -401,7 +405,9 @@ def refinement_levels(sigma0, enabled, substep: float, inertia: float, levels: i
     wt = np.sqrt(s0 / inertia) * substep / REFINE_OMEGA_TAU
     on = vs > 0  # Stribeck criterion given (placeholders 1.0 elsewhere: no division by zero)
     a_s = stribeck_relaxation_rate(s0, np.where(on, Fc, 1.0), np.where(on, Fs, 1.0), np.where(on, vs, 1.0))
-    at = np.where(on, a_s, 0.0) * substep / REFINE_RELAX_TAU
+    fc, fs = np.asarray(Fc, dtype=float), np.asarray(Fs, dtype=float)
+    depth = np.where(on, np.abs(fs - fc) / np.maximum(np.maximum(fs, fc), 1e-300), 0.0)
+    at = np.where(on, a_s, 0.0) * depth * substep / REFINE_RELAX_TAU
     k = np.ceil(np.log2(np.maximum(np.maximum(wt, at), 1.0)))
     k = np.minimum(k, min(MAX_REFINEMENT, int(levels)))
     return np.where(np.asarray(enabled, dtype=bool), k, 0.0)
