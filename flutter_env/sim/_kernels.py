@@ -66,10 +66,16 @@ CP_H, CP_KCL, CP_UMAX, CP_HEAD, CP_CE, CP_DCMD, CP_DUAUG, CP_S2A, CP_DLIM, CP_CC
 N_CP = 10
 # ---- per-trajectory parameters ``tp``
 TP_E, TP_S0, TP_S1, TP_S2, TP_FC, TP_FS, TP_VS, TP_EN = range(8)
-N_TP = 8
+#: Substep refinement level ``k_ref`` (stored as a float): every substep ``h`` is taken as
+#: ``2^k_ref`` pieces ``h/2^k_ref`` (the matrices of level ``k_ref``); chosen by
+#: :func:`flutter_env.sim.fast.refinement_level` from the trajectory's LuGre values.
+TP_REF = 8
+N_TP = 9
 # ---- per-trajectory float state ``fs``: friction input, PID part of u_cmd, time, divergence time
 FS_TB, FS_U, FS_T, FS_TDIV = range(4)
-N_FS = 4
+#: Work done by the friction sheet since reset [J] (:func:`friction_work`), recorded as column n+1.
+FS_EW = 4
+N_FS = 5
 # ---- per-trajectory int state ``is_``
 IS_R, IS_M, IS_DIV, IS_NFP, IS_NSAT, IS_NSTEP, IS_RCNT, IS_RROW = range(8)
 N_IS = 8
@@ -306,6 +312,36 @@ def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: 
 
 
 @njit(cache=True, fastmath=_FM)
+def friction_work(c0: float, c1: float, vm: float, v0: float, v1: float, dd: float, h: float, d2: float,
+                  s2a: float) -> float:
+    """Work [J] of the LuGre torque on the fin over a piece ``h`` of the integrated motion.
+
+    ``c0 + c1 u`` (``u = s/h``) is the friction input of the piece, ``σ0 z + σ1 ż + d2 v`` with
+    the exact mean and first moment of the bristle solution (:func:`bristle_moments`,
+    evaluated for the end velocity ``vm``; its ``d2 v`` part is ``d2 v0 + d2 (vm - v0) u``
+    exactly), ``d2 = σ2 - s2a`` and ``s2a δ̇`` the viscous part inside ``A``. The torque
+    ``T_f = σ0 z + σ1 ż + σ2 v`` is taken as the bristle part ``b0 + b1 u`` (``b0 = c0 - d2 v0``,
+    ``b1 = c1 - d2 (vm - v0)``) plus ``(d2 + s2a) v``, so that the two large ``σ1 v`` terms
+    (in ``A`` and in the input) cancel exactly instead of through two representations of
+    ``v``. ``δ̇`` is the quadratic through the end velocities ``v0, v1`` with the piece's exact
+    displacement ``dd = ∫δ̇ ds``: ``δ̇ = v0 + (v1 - v0) u + 6 β u (1 - u)``,
+    ``β = dd/h - (v0 + v1)/2``; then::
+
+        W = h [b0 ((v0 + v1)/2 + β) + b1 (v0/6 + v1/3 + β/2)]
+            + (d2 + s2a) h [(v0² + v0 v1 + v1²)/3 + β (v0 + v1) + 6 β²/5]
+
+    Summed over the pieces this is ``∫ T_f δ̇ dt``, free of the sampling of ``T_f`` at the
+    step ends (where Eq. 13's ``σ1 ż`` of a fast-relaxing bristle is stiff); 0 without friction.
+    """
+    b0 = c0 - d2 * v0
+    b1 = c1 - d2 * (vm - v0)
+    b = dd / h - 0.5 * (v0 + v1)
+    bristle = b0 * (0.5 * (v0 + v1) + b) + b1 * (v0 / 6.0 + v1 / 3.0 + 0.5 * b)
+    visc = (v0 * v0 + v0 * v1 + v1 * v1) / 3.0 + b * (v0 + v1) + 1.2 * b * b
+    return h * (bristle + (d2 + s2a) * visc)
+
+
+@njit(cache=True, fastmath=_FM)
 def friction_moments(z: float, v0: float, v1: float, h: float, s0: float, s1: float, d2: float, fc: float,
                      fs: float, vs: float, en: bool):
     """:func:`bristle_moments`, or the purely viscous ``d2 v`` (linear in time) without friction."""
@@ -513,8 +549,9 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
     product with ``[Φ|Γ0]`` (the predictor), the ``tan δ_e`` correction, the implicit
     friction solve and the ``Γ0/Γ1`` corrector. A mode change sends the step through
     :func:`located_advance`, the friction input then taken from the predictor. The loop
-    runs over pieces ``h/2^k`` (``k = 0``: whole substeps; the finer levels' matrices
-    allow refining a substep). Stops at divergence.
+    runs over pieces ``h/2^k``: ``k = k_ref = tp[TP_REF]``, 0 (whole substeps) unless the
+    trajectory's LuGre values ask for a finer step (:func:`flutter_env.sim.fast.refinement_level`);
+    recording, control inputs and step counts stay per substep ``h``. Stops at divergence.
     """
     n, no, idl, iv, iw0 = ip[IP_N], ip[IP_NO], ip[IP_ID], ip[IP_IV], ip[IP_IW0]
     tan_on = ip[IP_TAN] != 0
@@ -537,8 +574,9 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
         if is_[IS_DIV] != 0:
             break
         if left == 0:
-            k = 0
-            left = 1
+            # a new substep: 2^k_ref pieces of level k_ref (automatic refinement, TP_REF)
+            k = min(int(tp[TP_REF]), ip[IP_K])
+            left = 1 << k
         hk = h / (1 << k)
         r = is_[IS_R]
         z = x[n]
@@ -582,6 +620,9 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
         m1 = m
         c1 = 0.0
         ddf = 0.0
+        wc0 = 0.0  # the friction input c0 + c1 s/h applied over this piece, for end velocity wvm (FS_EW)
+        wc1 = 0.0
+        wvm = v0
         if not slow:
             ddf = tan_correction(xs[idl], xs[iv], r, e, kcl, ccl, tan_on) - df0
             jT, jF = n + 6, n + 7
@@ -593,6 +634,7 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
                 xn[i] = xs[i] + MAT[c, q, k, n + 3, i] * dt0 + MAT[c, q, k, jT, i] * c1 + \
                     MAT[c, q, k, jF, i] * ddf
             T0 = c0
+            wc0, wc1, wvm = c0, c1, v1
             rn = crossed(xn[n], r, e) if freeplay else _NONE
             slow = rn != _NONE or sat_mode_of(xn[n + 1] + uext, xn[iw0], umax, head, ce) != m
             if slow:
@@ -608,6 +650,8 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
             r1, m1, nfp, nsat = located_advance(MAT, rows, x, r, m, ext, w0, dw, e, ip, cp, xn, xi, k)
             v1 = xn[iv]
             z1, tb, _, _ = friction_moments(z, v0, v1, hk, s0, s1, d2, fc, fsl, vs, en)
+            wc0, wc1, wvm = w0[0], dw[0], xs[iv]
+        fs[FS_EW] += friction_work(wc0, wc1, wvm, v0, v1, xn[idl] - d0, hk, d2, s2a)
         for i in range(n):
             x[i] = xn[i]
         x[n] = z1
@@ -639,6 +683,8 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
                 if row < rec.shape[0]:
                     for i in range(n + 1):
                         rec[row, i] = x[i]
+                    if rec.shape[1] > n + 1:
+                        rec[row, n + 1] = fs[FS_EW]
                     is_[IS_RROW] = row + 1
 
 
@@ -650,14 +696,17 @@ def run_single(MAT, rows, x, fs, is_, tp, cmd, uaug, text, n_sub: int, n_total: 
 
     ``cmd[j]``, ``uaug[j]``, ``text[j]`` are held over control step ``j`` (the last one
     may be partial). Every ``record_every`` substeps the full state is written to the
-    next row of ``rec`` (row 0 is the initial state); returns the number of rows
+    next row of ``rec`` (row 0 is the initial state), and the friction work ``fs[FS_EW]``
+    [J] in column ``n+1`` when ``rec`` has one; returns the number of rows
     written. Stops at divergence.
     """
     scr = np.empty((6, max(ip[IP_N] + NXI, ip[IP_NO])))
     is_[IS_RCNT] = 0
     is_[IS_RROW] = 0
     if rec.shape[0] > 0:
-        rec[0, :] = x
+        rec[0, :x.size] = x
+        if rec.shape[1] > x.size:
+            rec[0, x.size] = fs[FS_EW]  # the friction work column (see advance)
         is_[IS_RROW] = 1
     done = 0
     j = 0

@@ -39,6 +39,7 @@ from flutter_env.sim.fast import (
     MatrixSets,
     kernel_constants,
     n_out,
+    set_refinement,
     substeps_per_control,
     trajectory_params,
 )
@@ -151,6 +152,8 @@ class BatchStepper:
                 elif np.any(v <= 0):
                     raise ParameterError(f"LuGre {key} must be > 0")
                 self.TP[idx, _TP_INDEX[key]] = v
+        # automatic substep refinement from each trajectory's LuGre values (fast.refinement_level)
+        self.TP[idx] = set_refinement(self.TP[idx], self.system, self.substep, int(self.ip[kr.IP_K]))
 
     def reset(self, index=None, *, speeds=None, delta0=0.0, x0: np.ndarray | None = None,
               cmd=0.0, u_aug=0.0) -> None:
@@ -266,6 +269,16 @@ class BatchStepper:
     def t_diverged(self) -> np.ndarray:
         """Divergence times [s] (NaN where not diverged)."""
         return self.FS[:, kr.FS_TDIV]
+
+    @property
+    def effective_substep(self) -> np.ndarray:
+        """Integration step of each trajectory [s]: ``substep / 2^k_ref`` (automatic refinement)."""
+        return self.substep / 2.0 ** self.TP[:, kr.TP_REF]
+
+    @property
+    def friction_work(self) -> np.ndarray:
+        """Work of the friction sheet since each reset [J], as integrated (:func:`kr.friction_work`)."""
+        return self.FS[:, kr.FS_EW]
 
     @property
     def n_events(self) -> np.ndarray:

@@ -45,9 +45,21 @@ relative differences of the oscillation amplitude / frequency of the last 0.25 s
 0.5 s runs): linear below/above flutter ~1e-8; freeplay LCO at δ0 = 0.5, 1, 2° ~1e-7;
 freeplay with nominal friction, σ0 ×0.1, Fc ×10 ≤ 5e-4 / 1e-4 (second order: ÷4 at
 ``h/2``); σ1 ×10 (no oscillation: the fin sticks) trajectory within 7e-4; growth rate
-at 1.02 V_f within 1e-4 of ``Re λ``. With σ0 at the top of Table 4 the integrator is
-stable (steps up to 1 ms tried) but stick-slip creep makes the trajectory sensitive:
-it converges to the reference only slowly as ``h`` shrinks.
+at 1.02 V_f within 1e-4 of ``Re λ``.
+
+* **Automatic refinement** (:func:`refinement_level`). The bristle spring σ0 is an input,
+  not part of ``A``: with σ0 at the top of Table 4 the fin rings on it in stick at
+  ``ω_b = √(σ0/J) ≈ 2.5e3`` rad/s and the creep it drives is resolved only for small
+  ``ω_b τ`` (max|Δδ|/max|δ| at 0.9 V_f: 17 % at the default substep, 0.23 % at h/16).
+  Each trajectory therefore takes every substep as ``2^k`` pieces of the matrix level
+  ``k`` (``tp[TP_REF]``), ``k`` the smallest with ``ω_b h/2^k <= 0.05`` and the Stribeck
+  relaxation ``D a_S h/2^k <= 0.5``: 0 for the nominal sheet (the benchmark), 5 at
+  σ0 = 6.5e4. Control steps, recording and step counts stay per substep; single,
+  batched and env paths share it bit for bit.
+  ``scripts/table4_accuracy.py`` (docs/table4_accuracy.md) measures every corner.
+* **Friction work** (:func:`flutter_env.sim._kernels.friction_work`): ``∫T_f δ̇ dt`` is summed
+  per piece from the friction input the integrator applied (``friction_work`` of the
+  trajectory, ``friction_energy_j`` of the summaries), not from sampled torques.
 """
 
 from __future__ import annotations
@@ -331,6 +343,88 @@ def trajectory_params(system: FinActuatorSystem, *, freeplay: float | None = Non
     tp[kr.TP_EN] = 1.0 if vals["enabled"] else 0.0
     if tp[kr.TP_E] < 0 or not np.all(tp[kr.TP_S0:kr.TP_EN] > 0):
         raise ParameterError("freeplay must be >= 0 and the LuGre parameters > 0")
+    tp[kr.TP_REF] = 0.0  # set by set_refinement once the substep is known
+    return tp
+
+
+# ----------------------------------------------------------------------------- automatic refinement
+#: Largest ``ω_b τ`` of a piece ``τ`` (``ω_b = √(σ0/J)``, the bristle-spring frequency of the
+#: fin) taken without refinement. Measured at σ0 = 6.5e4, 0.9 V_f (tests/test_table4_accuracy.py):
+#: max|Δδ|/max|δ| 17 % at ω_b τ = 0.62, 3.2 % at 0.16, 0.8 % at 0.078, 0.23 % at 0.039;
+#: the nominal sheet (σ0 = 300) has 0.042 at the default substep.
+REFINE_OMEGA_TAU = 0.05
+#: Largest ``D a_S τ`` (``a_S`` the fastest bristle relaxation of the Stribeck region, see
+#: :func:`stribeck_relaxation_rate`; ``D = |F_s - F_c|/max(F_s, F_c)`` the depth of the Stribeck
+#: curve) taken without refinement. Calibrated on two measured sheets: F_s = 3.1e-3
+#: (D a_S h = 0.60), 1.1 V_f: LCO amplitude 0.65 % off the reference at h, 0.12 % at h/2,
+#: 0.03 % at h/4; the "light" design (F_c, F_s x0.1, D a_S h = 0.46): max|Δδ|/max|δ| 0.05 %
+#: at 0.9 V_f and 0.19 % at 1.25 V_f at h. The nominal sheet has 0.046.
+REFINE_RELAX_TAU = 0.5
+#: Most refinement levels the policy asks for (at most the matrix levels, :data:`DEFAULT_LEVELS`).
+MAX_REFINEMENT = 6
+
+
+def fin_inertia(system: FinActuatorSystem) -> float:
+    """Pitch inertia of the fin about its shaft [kg·m²] (the partner of the bristle spring)."""
+    return float(system.fin.mass[-1, -1])
+
+
+def stribeck_relaxation_rate(sigma0, Fc, Fs, Vs):
+    """``a_S = σ0 max_{0 < v <= 2V_s} v/g(v)`` [1/s]: the fastest bristle relaxation where ``g`` varies.
+
+    Beyond ``2V_s`` ``g ≈ F_c`` is flat (``e^{-4} = 2 %``) and the frozen-``v`` bristle
+    solution is exact whatever the rate; inside, ``g(v)`` changes within a step. The maximum
+    is taken on 64 points of ``(0, 2V_s]`` (``v/g`` is smooth; enough for a step policy).
+    Scalars or arrays (one value per trajectory).
+    """
+    s0, fc, fs, vs = (np.asarray(x, dtype=float)[..., None] for x in (sigma0, Fc, Fs, Vs))
+    u = np.linspace(0.0, 2.0, 65)[1:]
+    v = vs * u
+    rate = s0[..., 0] * np.max(v / (fc + (fs - fc) * np.exp(-u * u)), axis=-1)
+    return float(rate) if rate.ndim == 0 else rate
+
+
+def refinement_levels(sigma0, enabled, substep: float, inertia: float, levels: int, Fc=0.0, Fs=0.0,
+                      Vs=0.0) -> np.ndarray:
+    """Refinement ``k`` of the automatic substep ``h/2^k``, per trajectory (arrays or scalars).
+
+    The bristle spring σ0 is the one stiff part the kernels treat as an input, not inside
+    the exact ``e^{Ah}`` (the fork contact ``k_c L²`` is in ``A``): in stick the fin rings on
+    it at ``ω_b = √(σ0/J)`` [rad/s], and the ETD2 step resolves that ringing, and the creep it
+    drives, only for ``ω_b τ`` small. In the Stribeck region the bristle relaxes at up to
+    ``a_S`` (:func:`stribeck_relaxation_rate`, given ``Fc, Fs, Vs``; skipped where ``Vs = 0``)
+    while ``g(v)`` changes within the step, which the frozen-velocity bristle solution misses
+    in proportion to the depth ``D = |F_s - F_c|/max(F_s, F_c)`` of the curve (a relative
+    torque error). ``k`` is the smallest with ``ω_b h/2^k <= REFINE_OMEGA_TAU`` and
+    ``D a_S h/2^k <= REFINE_RELAX_TAU``, i.e.
+    ``k = max(0, ⌈log2(x/θ)⌉)`` of each ratio; 0 without friction; capped at
+    ``min(MAX_REFINEMENT, levels)``.
+    """
+    s0 = np.asarray(sigma0, dtype=float)
+    vs = np.asarray(Vs, dtype=float)
+    wt = np.sqrt(s0 / inertia) * substep / REFINE_OMEGA_TAU
+    on = vs > 0  # Stribeck criterion given (placeholders 1.0 elsewhere: no division by zero)
+    a_s = stribeck_relaxation_rate(s0, np.where(on, Fc, 1.0), np.where(on, Fs, 1.0), np.where(on, vs, 1.0))
+    fc, fs = np.asarray(Fc, dtype=float), np.asarray(Fs, dtype=float)
+    depth = np.where(on, np.abs(fs - fc) / np.maximum(np.maximum(fs, fc), 1e-300), 0.0)
+    at = np.where(on, a_s, 0.0) * depth * substep / REFINE_RELAX_TAU
+    k = np.ceil(np.log2(np.maximum(np.maximum(wt, at), 1.0)))
+    k = np.minimum(k, min(MAX_REFINEMENT, int(levels)))
+    return np.where(np.asarray(enabled, dtype=bool), k, 0.0)
+
+
+def refinement_level(sigma0: float, enabled: bool, substep: float, inertia: float, levels: int,
+                     Fc: float = 0.0, Fs: float = 0.0, Vs: float = 0.0) -> int:
+    """:func:`refinement_levels` of one trajectory."""
+    return int(refinement_levels(sigma0, enabled, substep, inertia, levels, Fc, Fs, Vs))
+
+
+def set_refinement(tp: np.ndarray, system: FinActuatorSystem, substep: float, levels: int) -> np.ndarray:
+    """Write :func:`refinement_levels` into ``tp[TP_REF]`` (one vector or rows of many); returns ``tp``."""
+    rows = tp.reshape(-1, kr.N_TP)
+    rows[:, kr.TP_REF] = refinement_levels(rows[:, kr.TP_S0], rows[:, kr.TP_EN] != 0, substep,
+                                           fin_inertia(system), levels, rows[:, kr.TP_FC], rows[:, kr.TP_FS],
+                                           rows[:, kr.TP_VS])
     return tp
 
 
@@ -384,9 +478,10 @@ class FastStepper:
 
     def __init__(self, system: FinActuatorSystem, speed: float, substep: float = DEFAULT_SUBSTEP, *,
                  levels: int = DEFAULT_LEVELS, delta_limit: float = math.radians(10.0),
-                 freeplay: float | None = None, friction: dict | None = None):
+                 freeplay: float | None = None, friction: dict | None = None, auto_refine: bool = True):
         self.system = system
         self.substep = float(substep)
+        self.auto_refine = bool(auto_refine)  # False: pieces = substeps (step-halving studies)
         self.sets = matrix_sets(system, self.substep, levels)
         self.ip, self.cp, self.rows = kernel_constants(system, self.substep, levels, delta_limit)
         self.tp = trajectory_params(system, freeplay=freeplay, friction=friction)
@@ -395,6 +490,26 @@ class FastStepper:
         self._norec = np.empty((0, self.n + 1))
         self.set_speed(speed)
         self.reset()
+
+    @property
+    def tp(self) -> np.ndarray:
+        """Per-trajectory parameters (:func:`trajectory_params`); assigning one sets its refinement."""
+        return self._tp
+
+    @tp.setter
+    def tp(self, value: np.ndarray) -> None:
+        levels = int(self.ip[kr.IP_K]) if self.auto_refine else 0
+        self._tp = set_refinement(np.array(value, dtype=float), self.system, self.substep, levels)
+
+    @property
+    def refinement(self) -> int:
+        """Automatic refinement ``k``: the substep is taken as ``2^k`` pieces (:func:`refinement_level`)."""
+        return int(self._tp[kr.TP_REF])
+
+    @property
+    def effective_substep(self) -> float:
+        """Integration step actually taken [s]: ``substep / 2^refinement``."""
+        return self.substep / (1 << self.refinement)
 
     def set_speed(self, speed: float) -> None:
         """Flight speed [m/s] for the following steps (takes effect immediately)."""
@@ -501,7 +616,8 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
                   t_ext: float | np.ndarray = 0.0, substep: float = DEFAULT_SUBSTEP,
                   control_dt: float = 1e-3, delta_limit: float = math.radians(10.0),
                   x0: np.ndarray | None = None, record_every: int = 1, levels: int = DEFAULT_LEVELS,
-                  freeplay: float | None = None, friction: dict | None = None) -> Trajectory:
+                  freeplay: float | None = None, friction: dict | None = None,
+                  auto_refine: bool = True) -> Trajectory:
     """Fast counterpart of :func:`~flutter_env.sim.reference.simulate_reference`.
 
     Integrates from release at ``delta0`` [rad] (or full state ``x0``) for
@@ -510,7 +626,11 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     last one may be partial), held over it. States are recorded every ``record_every`` substeps (from t = 0).
     ``freeplay`` [rad] and ``friction`` (LuGre overrides) replace the system's values
     without rebuilding it. ``n_events`` counts the located switches (freeplay and
-    voltage saturation; ``info`` splits them).
+    voltage saturation; ``info`` splits them). The substep is refined automatically
+    where the friction sheet needs it (:func:`refinement_level`; ``info["refinement"]``,
+    ``info["effective_substep"]``) unless ``auto_refine`` is False.
+    ``friction_work`` is the friction sheet's work as the integrator applied it
+    (:func:`flutter_env.sim._kernels.friction_work`).
     """
     t0 = time.perf_counter()
     if duration <= 0:
@@ -519,17 +639,18 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     n_total = int(math.ceil(duration / substep - 1e-9))
     n_ctrl = -(-n_total // n_sub)
     st = FastStepper(system, speed, substep, levels=levels, delta_limit=delta_limit, freeplay=freeplay,
-                     friction=friction)
+                     friction=friction, auto_refine=auto_refine)
     c, ua, te = _held(cmd, n_ctrl, "cmd"), _held(u_aug, n_ctrl, "u_aug"), _held(t_ext, n_ctrl, "t_ext")
     st.reset(x0, delta0, float(c[0]), float(ua[0]))
     rec_every = max(1, int(record_every))
     n_rec = 1 + n_total // rec_every
-    rec = np.empty((n_rec, st.n + 1))
+    rec = np.empty((n_rec, st.n + 2))  # the state, then the friction work [J] (kr.friction_work)
     tk = time.perf_counter()
     nrec = kr.run_single(st._mat, st.rows, st.x, st.fs, st.is_, st.tp, c, ua, te, n_sub, n_total, st.ip,
                          st.cp, rec_every, rec)
     kernel_time = time.perf_counter() - tk
-    rec = rec[:nrec]
+    work = rec[:nrec, st.n + 1].copy()
+    rec = rec[:nrec, :st.n + 1]
     dt_rec = rec_every * st.substep
     t = np.arange(nrec) * dt_rec
     ctrl = np.minimum((t / control_dt + 1e-9).astype(np.int64), n_ctrl - 1)
@@ -539,6 +660,7 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     return Trajectory(t=t, states=rec, diverged=div, t_diverged=float(st.fs[kr.FS_TDIV]) if div else None,
                       n_events=n_ev, wall_time=time.perf_counter() - t0,
                       info={"method": "fast", "substep": st.substep, "levels": int(st.ip[kr.IP_K]),
+                            "refinement": st.refinement, "effective_substep": st.effective_substep,
                             "speed": float(speed), "freeplay_switches": int(st.is_[kr.IS_NFP]),
                             "saturation_switches": int(st.is_[kr.IS_NSAT]), "kernel_time": kernel_time},
-                      **sig)
+                      friction_work=work, **sig)
