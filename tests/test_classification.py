@@ -121,7 +121,8 @@ def test_bad_rules_are_rejected():
     (("friction.sigma1=45.2",), 850.0, 1.0, "drift"),    # Table 4 maximum: the fin creeps, no cycle
 ])
 def test_real_runs_have_the_expected_class(sets, speed, duration, expected):
-    p = resolve_params(freeplay_deg=0.2, friction="nominal", sets=sets)
+    # on model v0, where these cases were measured (issue 10's examples)
+    p = resolve_params(freeplay_deg=0.2, friction="nominal", sets=("fin.preset=v0", *sets))
     summary, _ = run_release(p, ReleaseCase(speed=speed, duration=duration))
     assert summary["classification"] == expected
 

@@ -92,8 +92,8 @@ def test_results_json_has_measured_linear_point(quick_run):
 
 
 @pytest.mark.parametrize("variant,speed", [
-    (Variant("fp", delta0_deg=1.0, freeplay_deg=0.2, friction=False), 790.0),
-    (Variant("fric", delta0_deg=1.0, freeplay_deg=0.2, friction=True, scales=(("Fc", 10.0),)), 880.0),
+    (Variant("fp", delta0_deg=1.0, freeplay_deg=0.2, friction=False), 700.0),  # an LCO on the v1 fin
+    (Variant("fric", delta0_deg=1.0, freeplay_deg=0.2, friction=True), 750.0),  # an LCO with the sheet
 ])
 def test_batched_point_matches_run_release(variant, speed):
     base = default_params()

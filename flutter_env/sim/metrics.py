@@ -155,8 +155,8 @@ class ReleaseClass:
     frequency_hz: float | None
     amplitude_ratio: float | None
     growth_rate_per_s: float | None
-    mean_deg: float
-    drift_deg: float
+    mean_deg: float | None
+    drift_deg: float | None
     n_cycles: int
     t_diverged: float | None
 
@@ -187,7 +187,7 @@ def _diverged_class(t: np.ndarray, delta: np.ndarray, e_deg: float, t_diverged: 
     if t_diverged is None and t.size:
         t_diverged = float(t[int(np.argmin(finite))]) if not finite.all() else float(t[-1])
     return ReleaseClass("diverged", amp, amp / e_deg if e_deg > 0 else None, None, None, None,
-                        math.nan, math.nan, 0, t_diverged)
+                        None, None, 0, t_diverged)
 
 
 def classify(t: np.ndarray, delta: np.ndarray, *, freeplay: float, delta0: float, diverged: bool = False,
