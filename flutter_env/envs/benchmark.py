@@ -1,6 +1,7 @@
 """The benchmark task as registered ids: exactly what ``train.py`` trains and the protocol scores.
 
-``FinFlutter-Benchmark-v0`` is the light friction-sheet task with the observation, action,
+``FinFlutter-Benchmark-v0`` is the light friction-sheet task on model v0 (``fin.preset: v0``,
+the model of the leaderboard and of the committed policies) with the observation, action,
 reward and scenario distribution of the main training config (before version 0.13 these
 were ``configs/ppo_light_friction.yaml``'s ``env_kwargs`` on ``FinFlutter-LightFriction-v0``
 plus a reward transform inside ``train.py``; the shaping now lives in the env,
@@ -30,8 +31,10 @@ from __future__ import annotations
 
 import copy
 
-#: the observation / action / reward settings shared by the benchmark ids
+#: the observation / action / reward settings shared by the benchmark ids, on model v0 (the fin of
+#: the leaderboard and the committed policies; ``fin.preset``, docs/model.md "Model versions")
 TASK: dict = {
+    "params": {"fin.preset": "v0"},
     "freeplay_deg": 0.2, "friction": "light", "speed": 850.0,
     "action_mode": "voltage", "max_voltage": 28.0,
     "frame_stack": 3, "obs_angle_deg": 0.2, "sensor_noise_deg": 0.005,

@@ -9,7 +9,7 @@ Gymnasium vector info into SB3's list of dicts:
 
 * ``infos[i]`` holds the single env's step info (``reward_terms``, ``friction_power_w``,
   ``friction_energy_j``, ``fin_angle_deg``, ``command_deg``, ``voltage_aug_v``,
-  ``n_clipped_actions``, ``t``, and ``termination_reason`` at an episode end);
+  ``n_clipped_actions``, ``t``, ``substep_s``, and ``termination_reason`` at an episode end);
 * ``TimeLimit.truncated`` on every step (as ``DummyVecEnv``), true when a time limit ended it;
 * at an episode end also ``terminal_observation`` and
   ``episode = {"r": return, "l": length, "t": seconds since the adapter was made}``,

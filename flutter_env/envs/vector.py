@@ -21,7 +21,7 @@ as Gymnasium defines it (https://farama.org/Vector-Autoreset-Mode):
 Info is in Gymnasium's vector layout (:mod:`flutter_env.envs.vector_info`): the single env's
 keys (``reward_terms`` {lco, friction, effort, tracking}, ``friction_power_w``,
 ``friction_energy_j``, ``fin_angle_deg``, ``command_deg``, ``voltage_aug_v``,
-``n_clipped_actions``, ``t``, ``termination_reason``; ``scenario`` on a reset), each an
+``n_clipped_actions``, ``t``, ``substep_s``, ``termination_reason``; ``scenario`` on a reset), each an
 array over the sub-envs with its ``_key`` mask, and the same values.
 
 Public API beyond Gymnasium's ``VectorEnv``:
@@ -316,7 +316,8 @@ class FinFlutterVectorEnv(VectorEnv):
         vals = {"reward_terms": {k: terms[k] for k in REWARD_KEYS}, "friction_power_w": p_f,
                 "friction_energy_j": self._energy.copy(), "fin_angle_deg": np.degrees(Xc[:, self._ix.d]),
                 "command_deg": np.degrees(cmd), "voltage_aug_v": np.asarray(u_aug, np.float64).copy(),
-                "n_clipped_actions": self._n_clipped.copy(), "t": bs.t.copy()}
+                "n_clipped_actions": self._n_clipped.copy(), "t": bs.t.copy(),
+                "substep_s": bs.effective_substep}
         done = terminated | truncated
         reasons = None
         if done.any():
