@@ -3,6 +3,8 @@ Gymnasium's vector wrappers on it (issue 13)."""
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -199,3 +201,15 @@ def test_sb3_vecenv_set_options_pins_the_next_reset_only():
     env.set_options({"speed": 800.0})
     env.reset()
     assert [s["speed_m_s"] for s in env.venv.scenarios] == [800.0, 800.0]
+
+
+@pytest.mark.slow
+def test_env_bench_fields_are_documented():
+    """Every field ``flutter-env bench`` adds for the envs is documented in bench_env's docstring."""
+    from flutter_env.envs import bench_env
+
+    out = bench_env.run_env_bench(quick=True)
+    for key, value in out.items():
+        assert f"``{key}``" in bench_env.__doc__, key
+        assert math.isfinite(value) and value > 0, key
+    assert 0 < out["env_batched_kernel_ratio"] < 2 and 0 < out["env_new_speed_kernel_ratio"] < 2
