@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from flutter_env.envs.config import FinFlutterConfig
-from flutter_env.envs.core import N_FRAME, RATE_SCALE
+from flutter_env.envs.core import N_FRAME, RATE_SCALE, action_inputs
 from flutter_env.model.assembly import FinActuatorSystem
 
 #: Env config fields a controller may set (observation / action conventions, not the scenario).
@@ -185,14 +185,11 @@ def design_model(system: FinActuatorSystem):
 
 
 def discretise(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-order-hold discretisation ``(Ad, Bd)`` at step ``dt``."""
-    from scipy.linalg import expm
+    """Zero-order-hold discretisation ``(Ad, Bd)`` at step ``dt`` (the integrator's balanced expm)."""
+    from flutter_env.sim.fast import hold_maps
 
-    n, m = A.shape[0], B.shape[1]
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A, B
-    E = expm(M * dt)
-    return E[:n, :n], E[:n, n:]
+    Ad, Bd, _ = hold_maps(A, B, dt)
+    return Ad, Bd
 
 
 @dataclass(frozen=True)
@@ -340,7 +337,7 @@ class LQGAugment(Controller):
         xf = self._xhat + np.einsum("nij,nj->ni", self._L, innov)
         u = np.einsum("ni,ni->n", self._K, xf)
         a = np.clip(u / self.max_voltage, -1.0, 1.0)
-        u_applied = a * self.max_voltage
+        u_applied, _ = action_inputs(a, sig["cmd"], info.config)  # the env's mapping (voltage mode)
         inp = np.stack([sig["cmd"], u_applied], axis=1)
         self._xhat = np.einsum("nij,nj->ni", self._Ad, xf) + np.einsum("nij,nj->ni", self._Bc, inp)
         return a[:, None]

@@ -24,7 +24,7 @@ import pytest
 
 from flutter_env.analysis.flutter_eig import eigenvalues, flutter_eig, linear_params
 from flutter_env.model.assembly import FinActuatorSystem
-from flutter_env.model.friction import TABLE4_RANGES, bristle_update, scaled
+from flutter_env.model.friction import TABLE4_RANGES, bristle_update, exp_integrals, scaled
 from flutter_env.model.parameters import default_params
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim import reference as _ref_module
@@ -343,8 +343,8 @@ def test_bristle_solution_is_exact_for_frozen_velocity():
 
 
 def test_exp_integrals_are_continuous_at_the_series_switch():
-    lo = np.array(kr._exp_integrals(0.05 * (1 - 1e-12)))
-    hi = np.array(kr._exp_integrals(0.05))
+    lo = np.array(exp_integrals(0.05 * (1 - 1e-12)))
+    hi = np.array(exp_integrals(0.05))
     assert np.allclose(lo, hi, rtol=1e-11)
     lo2 = np.array(kr._exp_integrals_d(0.05 * (1 - 1e-12)))
     hi2 = np.array(kr._exp_integrals_d(0.05))

@@ -27,13 +27,6 @@ class ScenarioArrays:
     speed: np.ndarray
     freeplay: np.ndarray
     noise: np.ndarray
-    enabled: np.ndarray
-    sigma0: np.ndarray
-    sigma1: np.ndarray
-    sigma2: np.ndarray
-    Fc: np.ndarray
-    Fs: np.ndarray
-    Vs: np.ndarray
     ref_angle: np.ndarray
     guidance: np.ndarray  # bool: tracking term active
     command: np.ndarray  # (N, n_steps) δ_cmd [rad]
@@ -41,25 +34,38 @@ class ScenarioArrays:
     @staticmethod
     def empty(n: int, n_steps: int) -> ScenarioArrays:
         z = lambda: np.zeros(n)  # noqa: E731
-        return ScenarioArrays(z(), z(), z(), np.zeros(n, bool), z(), z(), z(), z(), z(), z(), z(),
-                              np.zeros(n, bool), np.zeros((n, n_steps)))
+        return ScenarioArrays(z(), z(), z(), z(), np.zeros(n, bool), np.zeros((n, n_steps)))
 
     def put(self, i: int, sc: Scenario, cfg: FinFlutterConfig) -> None:
-        f = sc.friction
+        """Row ``i`` from a scenario (its friction goes to the stepper's parameters, not here)."""
         self.speed[i], self.freeplay[i], self.noise[i] = sc.speed, sc.freeplay, sc.noise
-        self.enabled[i] = bool(f["enabled"])
-        for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "Vs"):
-            getattr(self, k)[i] = f[k]
         self.ref_angle[i] = sc.freeplay if sc.freeplay > 0 else math.radians(cfg.reward.reference_angle_deg)
         self.guidance[i] = sc.guidance != "hold"
         self.command[i] = sc.command
 
 
-def friction_power(v: np.ndarray, z: np.ndarray, s: ScenarioArrays) -> np.ndarray:
-    """``T_f·δ̇`` [W] of the LuGre sheet (Eq. 13) for each environment; 0 without a sheet."""
-    g = s.Fc + (s.Fs - s.Fc) * np.exp(-((v / s.Vs) ** 2))
-    zd = v - s.sigma0 * np.abs(v) * z / g
-    return np.where(s.enabled, (s.sigma0 * z + s.sigma1 * zd + s.sigma2 * v) * v, 0.0)
+def friction_power(v: np.ndarray, z: np.ndarray, tp: np.ndarray) -> np.ndarray:
+    """``T_f·δ̇`` [W] of the friction sheet (Eq. 13) for each environment; 0 without a sheet.
+
+    ``tp`` holds the environments' trajectory parameters, one row each (the steppers'
+    ``tp``/``TP``: the friction law's coefficients as the integrator uses them).
+    """
+    from flutter_env.sim.fast import friction_torques  # the integrator's own form (numba: imported late)
+
+    v = np.ascontiguousarray(v, dtype=float)
+    return friction_torques(np.ascontiguousarray(z, dtype=float), v, np.atleast_2d(tp)) * v
+
+
+def action_inputs(action, cmd, cfg: FinFlutterConfig):
+    """The actuator inputs ``(u_aug [V], δ_cmd [rad])`` of normalised actions in [-1, 1].
+
+    ``action_mode = "voltage"``: ``u_aug = a·max_voltage`` added to the PID output, the
+    command unchanged; ``"command"``: ``u_aug = 0`` and the PID command offset by
+    ``a·max_offset_deg``. Numbers or arrays (one per environment).
+    """
+    if cfg.action_mode == "voltage":
+        return action * cfg.max_voltage, cmd
+    return 0.0 * action, cmd + action * math.radians(cfg.max_offset_deg)
 
 
 class Indexer:

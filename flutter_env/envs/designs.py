@@ -10,7 +10,9 @@ depend on pressure), the material and geometry terms ``σ0, σ1`` stay.
 * ``nominal`` — Table 3;
 * ``heavy``   — ``F_c, F_s`` ×10.
 Any mapping ``{"sigma0": .., "Fc": ..}`` gives a custom sheet (absolute values, the
-rest from Table 3).
+rest from Table 3); its ``model`` key selects the friction law (``lugre``, ``dahl``;
+default the base's), e.g. ``{"model": "dahl"}`` for a Dahl sheet with Table 3's
+``σ0, F_c, σ2``.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from flutter_env.errors import ParameterError
-from flutter_env.model.friction import LUGRE_NAMES, TABLE4_RANGES, LuGreParams
+from flutter_env.model.friction import FRICTION_MODELS, LUGRE_NAMES, TABLE4_RANGES, LuGreParams
 
 DESIGN_FACTORS: dict[str, dict[str, float] | None] = {
     "none": None,
@@ -32,10 +34,16 @@ def friction_design(design: str | dict, base: LuGreParams | None = None) -> LuGr
     """LuGre parameters of a named or custom friction-sheet design."""
     base = base if base is not None else LuGreParams()
     if isinstance(design, dict):
+        design = dict(design)
+        model = str(design.pop("model", base.model))
+        if model not in FRICTION_MODELS:
+            raise ParameterError(f"friction design model must be one of {tuple(FRICTION_MODELS)} "
+                                 f"(got {model!r})")
         unknown = set(design) - set(LUGRE_NAMES)
         if unknown:
-            raise ParameterError(f"friction design keys must be among {LUGRE_NAMES} (got {sorted(unknown)})")
-        p = replace(base, enabled=True, **{k: float(v) for k, v in design.items()})
+            raise ParameterError(f"friction design keys must be among {('model', *LUGRE_NAMES)} "
+                                 f"(got {sorted(unknown)})")
+        p = replace(base, enabled=True, model=model, **{k: float(v) for k, v in design.items()})
         for k in design:
             lo, hi = TABLE4_RANGES[k]
             if not lo <= getattr(p, k) <= hi:

@@ -174,7 +174,7 @@ class FinFlutterEnv(gym.Env):
         self._prev_action = 0.0
         self._n_clipped = 0
         X = x[None, :]
-        self._fric_prev = float(core.friction_power(X[:, self._ix.dd], X[:, -1], self._arr)[0])
+        self._fric_prev = float(core.friction_power(X[:, self._ix.dd], X[:, -1], st.tp)[0])
         self._energy = 0.0
         self._done = False
         cmd0 = float(self.scenario.command[0])
@@ -195,15 +195,12 @@ class FinFlutterEnv(gym.Env):
         self._n_clipped += clipped
         cfg, sc = self.cfg, self.scenario
         cmd = float(sc.command[min(self._k, self._n_steps - 1)])
-        if cfg.action_mode == "voltage":
-            u_aug, cmd_eff = a * cfg.max_voltage, cmd
-        else:
-            u_aug, cmd_eff = 0.0, cmd + a * math.radians(cfg.max_offset_deg)
+        u_aug, cmd_eff = core.action_inputs(a, cmd, cfg)
         x, sinfo = self._stepper.step(cfg.substeps, cmd_eff, u_aug, 0.0)
         self._k += 1
         finite = bool(np.all(np.isfinite(x)))
         X = x[None, :] if finite else np.zeros((1, x.size))
-        p1 = float(core.friction_power(X[:, self._ix.dd], X[:, -1], self._arr)[0])
+        p1 = float(core.friction_power(X[:, self._ix.dd], X[:, -1], self._stepper.tp)[0])
         p_f = 0.5 * (self._fric_prev + p1)
         self._fric_prev = p1
         self._energy += p_f * cfg.control_dt

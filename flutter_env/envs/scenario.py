@@ -60,7 +60,7 @@ def draw_scenario(cfg: FinFlutterConfig, rng: np.random.Generator, base_friction
             factors[k] = float(opts.pop(k))
     vals.update(opts)
     fr = friction_design(design, base_friction)
-    fdict = {"enabled": bool(fr.enabled)}
+    fdict = {"enabled": bool(fr.enabled), "model": fr.model}
     for k in LUGRE_NAMES:
         v = getattr(fr, k) * float(factors.get(k, 1.0))
         lo, hi = TABLE4_RANGES[k]

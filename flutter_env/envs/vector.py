@@ -95,6 +95,8 @@ class FinFlutterVectorEnv(VectorEnv):
         self._frames[idx, -1] = f
 
     def _reset_indices(self, idx: np.ndarray, options: dict | None = None) -> None:
+        from flutter_env.sim.fast import trajectory_params
+
         bs = self._batch()
         base_fr = self.system.params.friction
         for i in idx:
@@ -102,16 +104,15 @@ class FinFlutterVectorEnv(VectorEnv):
             self._scenarios[i] = sc
             self._arr.put(int(i), sc, self.cfg)
         a = self._arr
-        fr = {"sigma0": a.sigma0[idx], "sigma1": a.sigma1[idx], "sigma2": a.sigma2[idx], "Fc": a.Fc[idx],
-              "Fs": a.Fs[idx], "Vs": a.Vs[idx], "enabled": a.enabled[idx].astype(float)}
-        bs.set_params(idx, freeplay=a.freeplay[idx], friction=fr)
+        bs.TP[idx] = [trajectory_params(self.system, freeplay=self._scenarios[i].freeplay,
+                                        friction=self._scenarios[i].friction) for i in idx]
         bs.reset(idx, speeds=a.speed[idx], delta0=np.array([self._scenarios[i].delta0 for i in idx]))
         X = bs.states[idx]
         self._k[idx] = 0
         self._prev[idx] = 0.0
         self._n_clipped[idx] = 0
         self._energy[idx] = 0.0
-        self._fric_prev[idx] = core.friction_power(X[:, self._ix.dd], X[:, -1], _Subset(a, idx))
+        self._fric_prev[idx] = core.friction_power(X[:, self._ix.dd], X[:, -1], bs.TP[idx])
         cmd0 = a.command[idx, 0]
         for _ in range(self.cfg.frame_stack):
             self._push(idx, X, cmd0)
@@ -148,16 +149,13 @@ class FinFlutterVectorEnv(VectorEnv):
                 self._n_clipped[i] += clipped
         rows = np.arange(N)
         cmd = a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)]
-        if cfg.action_mode == "voltage":
-            u_aug, cmd_eff = act * cfg.max_voltage, cmd
-        else:
-            u_aug, cmd_eff = np.zeros(N), cmd + act * math.radians(cfg.max_offset_deg)
+        u_aug, cmd_eff = core.action_inputs(act, cmd, cfg)
         bs = self._stepper
         X = bs.step(cmd_eff, u_aug)
         self._k += 1
         finite = np.isfinite(X).all(axis=1)
         Xc = np.where(finite[:, None], X, 0.0)
-        p1 = core.friction_power(Xc[:, self._ix.dd], Xc[:, -1], a_arr)
+        p1 = core.friction_power(Xc[:, self._ix.dd], Xc[:, -1], bs.TP)
         p_f = 0.5 * (self._fric_prev + p1)
         self._fric_prev = p1
         self._energy += p_f * cfg.control_dt

@@ -38,10 +38,12 @@ from functools import cached_property
 import numpy as np
 
 from flutter_env.errors import ParameterError
+from flutter_env.model import friction as friction_model
+from flutter_env.model import motor as motor_model
+from flutter_env.model import screw_fork as screw_model
 from flutter_env.model.aero import PistonTheoryAero
 from flutter_env.model.fin import AeroMatrices, FinStructure
 from flutter_env.model.fin_plate import build_plate_fin
-from flutter_env.model.friction import stribeck
 from flutter_env.model.parameters import SystemParams
 
 #: Names of the columns of ``B``.
@@ -129,6 +131,8 @@ class FinActuatorSystem:
         self.layout = StateLayout(tuple(names), nf, m)
         self._cache: dict[tuple[float, int], tuple[np.ndarray, np.ndarray]] = {}
         self.friction_on = bool(params.friction.enabled)
+        #: Bristle-model coefficients of the selected friction law (what every simulator uses).
+        self.friction_coefficients: dict[str, float] = params.friction.coefficients()
 
     # ------------------------------------------------------------------ indices
     @cached_property
@@ -172,7 +176,7 @@ class FinActuatorSystem:
         ``lag_out`` maps aero lag states to generalized forces.
         """
         p = self.params
-        mo, ge, sc, fr = p.motor, p.gears, p.screw, p.friction
+        mo, ge, sc = p.motor, p.gears, p.screw
         nf = self.fin.n_dof
         nm = 4 + nf
         idl = 4 + nf - 1  # delta among mechanical DOFs
@@ -204,26 +208,19 @@ class FinActuatorSystem:
         gvec[1], gvec[2] = ge.r1, -ge.r2  # F_g = k_g gvec·θ
         K += ge.kg * np.outer(gvec, gvec)
         C += ge.cg * np.outer(gvec, gvec)
-        # fork: F = k_c (ρθ3 - c Lδ) + ...; screw gets -(ρ/η) F, fin gets +L F
-        rho_s, L = sc.lead_ratio, sc.Lbc
-        c = 0.0 if regime == 0 else 1.0
-        fvec = np.zeros(nm)
-        fvec[3], fvec[idl] = rho_s, -c * L  # Δx = fvec·q
-        if sc.freeplay_model == "relative" and regime == 0:
-            fvec[3] = 0.0  # nut and fork apart: no contact force at all
-        react = np.zeros(nm)
-        react[3], react[idl] = -rho_s / sc.eta, L  # generalized force per newton of F
+        # fork, Eq. (11): F = k_c Δx + c_c dΔx/dt + ...; screw gets -(ρ/η) F, fin gets +L F
+        fvec, react = screw_model.fork_force_vectors(sc, regime, nm)
         K -= sc.kc * np.outer(react, fvec)
         C -= sc.cc * np.outer(react, fvec)
         if self.friction_on:
-            C[idl, idl] += fr.sigma2
+            C[idl, idl] += self.friction_coefficients["sigma2"]
         f_i = np.zeros(nm)
         f_i[0] = mo.Km
         G = np.zeros((nm, len(INPUTS)))
         G[idl, IN_TEXT] = 1.0
         G[idl, IN_TB] = -1.0
         G[:, IN_DF] = react
-        G[:, IN_ONE] = react * sc.kc * L * self.e * regime
+        G[:, IN_ONE] = react * sc.kc * sc.Lbc * self.e * regime
         lag_out = np.zeros((nm, aero.n_lag))
         lag_out[4:, :] = aero.lag_out
         return M, C, K, f_i, G, lag_out, aero
@@ -312,20 +309,13 @@ class FinActuatorSystem:
         return float(self.switch_row @ x[: self.layout.n_lin])
 
     def regime_of(self, s: float) -> int:
-        """Freeplay regime (+1, 0, -1) of dead-zone argument ``s`` [rad]; always +1 when e = 0."""
-        e = self.e
-        if s > e:
-            return 1
-        if s < -e:
-            return -1
-        return 0 if e > 0 else 1
+        """Freeplay regime (+1, 0, -1) of dead-zone argument ``s`` [rad] (``screw_fork.freeplay_regime``)."""
+        return int(screw_model.freeplay_regime(float(s), self.e))
 
     # -------------------------------------------------------- nonlinear terms
     def voltage_bounds(self, omega0: float) -> tuple[float, float]:
         """Admissible motor voltage interval at rotor speed ``omega0``."""
-        from flutter_env.model.motor import voltage_bounds
-
-        return voltage_bounds(self.params.motor, omega0)
+        return motor_model.voltage_bounds(self.params.motor, omega0)
 
     def u_cmd(self, x: np.ndarray, cmd: float, u_aug: float) -> float:
         """PID output plus augmentation before saturation [V]."""
@@ -333,30 +323,26 @@ class FinActuatorSystem:
         return float(c @ x[: self.layout.n_lin] + d[IN_CMD] * cmd + d[IN_UAUG] * u_aug)
 
     def tan_correction(self, delta: float, delta_dot: float, regime: int) -> float:
-        """``dF`` [N]: Eq. (11) with ``tan δ_e`` minus its linear form (0 for linear kinematics)."""
+        """``dF`` [N]: Eq. (11) with ``tan δ_e`` minus its linear form (:func:`screw_fork.tan_correction`)."""
         sc = self.params.screw
-        if sc.fork_kinematics != "tan" or regime == 0 or sc.freeplay_model == "relative":
-            return 0.0
-        de = delta - self.e * regime
-        t = math.tan(de)
-        sec2 = 1.0 + t * t
-        return -sc.kc * sc.Lbc * (t - de) - sc.cc * sc.Lbc * (sec2 - 1.0) * delta_dot
+        return float(screw_model.tan_correction(float(delta), float(delta_dot), int(regime), self.e,
+                                                sc.kc * sc.Lbc, sc.cc * sc.Lbc,
+                                                screw_model.has_tan_correction(sc)))
 
     def bristle(self, z: float, v: float, sign: float | None = None) -> tuple[float, float]:
-        """LuGre ``(T_bristle, dz/dt)`` = ``(σ0 z + σ1 ż, ż)``; ``|v|`` taken as ``sign·v`` if given."""
+        """Friction ``(T_bristle, dz/dt)`` = ``(σ0 z + σ1 ż, ż)``; ``|v|`` taken as ``sign·v`` if given."""
         if not self.friction_on:
             return 0.0, 0.0
-        fr = self.params.friction
-        av = abs(v) if sign is None else sign * v
-        zd = v - fr.sigma0 * av * z / float(stribeck(fr, v))
-        return fr.sigma0 * z + fr.sigma1 * zd, zd
+        c = self.friction_coefficients
+        speed = abs(v) if sign is None else sign * v
+        zd = float(friction_model.bristle_rate_branch(z, v, speed, c["sigma0"], c["Fc"], c["Fs"], c["Vs"]))
+        return c["sigma0"] * z + c["sigma1"] * zd, zd
 
     def friction_torque(self, z: float, v: float) -> float:
-        """Full LuGre torque ``T_f = σ0 z + σ1 ż + σ2 v`` [N·m]."""
+        """Friction torque ``T_f = σ0 z + σ1 ż + σ2 v`` [N·m] (Eq. 13 with the law's coefficients)."""
         if not self.friction_on:
             return 0.0
-        tb, _ = self.bristle(z, v)
-        return tb + self.params.friction.sigma2 * v
+        return float(friction_model.friction_torque_of(z, v, *self.friction_coefficients.values()))
 
     def initial_state(self, delta0: float) -> np.ndarray:
         """Full state at rest with the fin deflected by ``delta0`` [rad] (the paper's release).

@@ -24,8 +24,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+from numba import njit
+
 from flutter_env.errors import check_nonnegative, check_positive
 from flutter_env.model._fields import param
+from flutter_env.model.jit import FASTMATH
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,11 @@ class DCMotorParams:
         """Effective resistance ``R + K_i`` [Ω]."""
         return self.R + self.Ki
 
+    @property
+    def current_headroom(self) -> float:
+        """``(R + K_i) i_max`` [V]: the resistive drop of the limit current (the current clamp's width)."""
+        return self.resistance_total * self.i_max
+
 
 def motor_torque(p: DCMotorParams, current: float) -> float:
     """Eq. (5): electromagnetic torque ``K_m i`` [N·m]."""
@@ -84,14 +93,45 @@ def steady_stall_current(p: DCMotorParams, voltage: float) -> float:
     return voltage / p.resistance_total
 
 
-def voltage_bounds(p: DCMotorParams, speed: float) -> tuple[float, float]:
-    """Admissible terminal voltage interval [V] at rotor speed ``speed`` [rad/s].
+# ----------------------------------------------------------------------------- compiled forms
+# One form for the kernels (numbers) and the signals (arrays): np.minimum/np.maximum take both.
+@njit(cache=True, fastmath=FASTMATH)
+def voltage_limits(speed, u_max, headroom, Ce):
+    """Admissible terminal voltage interval ``(lo, hi)`` [V] at rotor speed ``speed`` [rad/s].
 
     Intersection of the supply limit ``±u_max`` and the quasi-static current limit
-    ``|u - C_e ω| <= (R + K_i) i_max``. When the two do not overlap (over-speed
-    back-driving) the supply limit wins.
+    ``|u - C_e ω| <= headroom = (R + K_i) i_max``. When the two do not overlap
+    (over-speed back-driving) the supply limit wins.
     """
-    head = p.resistance_total * p.i_max
-    lo = min(max(-p.u_max, p.Ce * speed - head), p.u_max)
-    hi = max(min(p.u_max, p.Ce * speed + head), -p.u_max)
+    lo = np.minimum(np.maximum(-u_max, Ce * speed - headroom), u_max)
+    hi = np.maximum(np.minimum(u_max, Ce * speed + headroom), -u_max)
     return lo, hi
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def terminal_voltage(u_cmd, speed, u_max, headroom, Ce):
+    """The drive's output ``u_m = clip(u_cmd, lo, hi)`` [V] (:func:`voltage_limits`)."""
+    lo, hi = voltage_limits(speed, u_max, headroom, Ce)
+    return np.minimum(np.maximum(u_cmd, lo), hi)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def saturation_mode(u_cmd: float, speed: float, u_max: float, headroom: float, Ce: float) -> int:
+    """Which bound the clip of :func:`terminal_voltage` is on.
+
+    0 linear; +1/-1 at the supply limit ``±u_max``; +2/-2 at the current limit
+    ``C_e ω ± headroom``. On a bound counts as on it (the simulators' convention).
+    """
+    hi = Ce * speed + headroom
+    lo = Ce * speed - headroom
+    if u_cmd >= min(u_max, hi):
+        return 1 if u_max <= hi else 2
+    if u_cmd <= max(-u_max, lo):
+        return -1 if -u_max >= lo else -2
+    return 0
+
+
+def voltage_bounds(p: DCMotorParams, speed: float) -> tuple[float, float]:
+    """Admissible terminal voltage interval [V] at rotor speed ``speed`` [rad/s] (:func:`voltage_limits`)."""
+    lo, hi = voltage_limits(float(speed), p.u_max, p.current_headroom, p.Ce)
+    return float(lo), float(hi)

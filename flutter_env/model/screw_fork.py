@@ -30,9 +30,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from flutter_env.errors import ParameterError, check_nonnegative, check_positive, check_range
 from flutter_env.model._fields import param
+from flutter_env.model.jit import FASTMATH
 
 FORK_KINEMATICS = ("tan", "linear")
 FREEPLAY_MODELS = ("paper", "relative")
@@ -102,13 +104,105 @@ def dead_zone(delta: float | np.ndarray, e: float) -> float | np.ndarray:
     return np.sign(delta) * np.maximum(np.abs(delta) - e, 0.0)
 
 
-def freeplay_regime(delta: float, e: float) -> int:
-    """Contact regime of the dead zone: +1 (δ > e), 0 (gap), -1 (δ < -e)."""
-    if delta > e:
+#: Returned by :func:`regime_change` when the regime holds.
+NO_CHANGE = 9
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def freeplay_regime(s: float, e: float) -> int:
+    """Contact regime of the dead zone at argument ``s`` [rad]: +1 (s > e), 0 (gap), -1 (s < -e).
+
+    Without freeplay (``e = 0``) there is no gap and one contact regime, +1 for every ``s``
+    (the regimes ±1 differ only by the offset ``k_c L e r``, zero then; the dead zone is
+    the identity).
+    """
+    if e <= 0.0:
         return 1
-    if delta < -e:
+    if s > e:
+        return 1
+    if s < -e:
         return -1
     return 0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def initial_regime(s: float, e: float) -> int:
+    """Regime at the start of a run: :func:`freeplay_regime`, but the gap when ``s`` sits on a corner.
+
+    Released exactly on a corner ``|s| = e`` the contact force is zero either way; the gap
+    is the regime that the motion leaves through an event in both directions.
+    """
+    if e > 0.0 and abs(abs(s) - e) < 1e-15:
+        return 0
+    return freeplay_regime(s, e)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def regime_change(s: float, r: int, e: float) -> int:
+    """The new regime if ``s`` has left regime ``r``'s interval (a corner crossed), else :data:`NO_CHANGE`.
+
+    Leaving contact (``r = ±1``) happens on reaching the corner; entering contact from the
+    gap on passing it (the intervals of :func:`freeplay_regime`).
+    """
+    if r == 1:
+        return 0 if s <= e else NO_CHANGE
+    if r == -1:
+        return 0 if s >= -e else NO_CHANGE
+    if s > e:
+        return 1
+    if s < -e:
+        return -1
+    return NO_CHANGE
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def tan_correction(delta: float, delta_dot: float, r: int, e: float, kc_L: float, cc_L: float,
+                   tan_on: bool) -> float:
+    """``dF`` [N]: Eq. (11) with ``tan δ_e`` minus its linear form, in contact; 0 in the gap.
+
+    ``dF = -k_c L (tan δ_e - δ_e) - c_c L (sec²δ_e - 1) δ̇`` with ``δ_e = δ - e r``
+    (``kc_L = k_c L_bc``, ``cc_L = c_c L_bc``); 0 without ``tan`` kinematics (``tan_on``).
+    """
+    if not tan_on or r == 0:
+        return 0.0
+    de = delta - e * r
+    if abs(de) < 0.05:
+        # tan x - x and tan² x by their series (relative error < 1e-16 for |x| < 0.05):
+        # cheaper than tan() and free of the cancellation in tan x - x
+        x2 = de * de
+        tmx = de * x2 * (1 / 3 + x2 * (2 / 15 + x2 * (17 / 315 + x2 * (62 / 2835 + x2 * (
+            1382 / 155925 + x2 * (21844 / 6081075))))))
+        t = de + tmx
+    else:
+        t = math.tan(de)
+        tmx = t - de
+    return -kc_L * tmx - cc_L * t * t * delta_dot
+
+
+def fork_force_vectors(p: ScrewForkParams, regime: int, n_mech: int) -> tuple[np.ndarray, np.ndarray]:
+    """Matrix terms of the fork contact (Eq. 11) on the mechanical DOFs ``(θ0..θ3, fin..., δ)``.
+
+    Returns ``(travel, reaction)``: ``Δx = travel·q`` is the linear part of the contact
+    deflection (``ρθ3 - c L δ``, ``c = 1`` in contact, 0 in the gap; the relative model
+    has no contact in the gap at all), and ``reaction`` the generalized forces per newton
+    of contact force (``-ρ/η`` on the screw, ``+L`` on the fin). The stiffness and damping
+    terms are ``-k_c reaction ⊗ travel`` and ``-c_c reaction ⊗ travel``; the affine
+    offset of regime ``r`` is ``k_c L e r`` newtons.
+    """
+    rho_s, L = p.lead_ratio, p.Lbc
+    i_delta = n_mech - 1
+    travel = np.zeros(n_mech)
+    travel[3], travel[i_delta] = rho_s, -(0.0 if regime == 0 else 1.0) * L
+    if p.freeplay_model == "relative" and regime == 0:
+        travel[3] = 0.0  # nut and fork apart: no contact force at all
+    reaction = np.zeros(n_mech)
+    reaction[3], reaction[i_delta] = -rho_s / p.eta, L
+    return travel, reaction
+
+
+def has_tan_correction(p: ScrewForkParams) -> bool:
+    """Whether the ``tan δ_e`` correction applies: tan kinematics with the paper's dead zone."""
+    return p.fork_kinematics == "tan" and p.freeplay_model != "relative"
 
 
 def fork_travel(p: ScrewForkParams, delta_e: float | np.ndarray) -> float | np.ndarray:
@@ -126,7 +220,7 @@ def contact_force(p: ScrewForkParams, theta3: float, delta: float, omega3: float
     """
     e = p.freeplay
     de = float(dead_zone(delta, e))
-    regime = freeplay_regime(delta, e)
+    regime = freeplay_regime(float(delta), e)
     dxf = p.Lbc / math.cos(de) ** 2 if p.fork_kinematics == "tan" else p.Lbc
     dde = delta_dot if regime != 0 else 0.0
     dx = p.lead_ratio * theta3 - float(fork_travel(p, de))

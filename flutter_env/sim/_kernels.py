@@ -53,68 +53,54 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
+from flutter_env.model.friction import (  # noqa: E402
+    COEFFICIENTS,
+    bristle_rate_of,
+    bristle_solution,
+    exp_integrals,
+    friction_torque_of,
+    stribeck_level_slope,
+)
+from flutter_env.model.jit import FASTMATH  # noqa: E402
+from flutter_env.model.motor import saturation_mode  # noqa: E402
+from flutter_env.model.screw_fork import NO_CHANGE, regime_change, tan_correction  # noqa: E402
+
 #: Inputs of the discretised maps, in the order of the Γ0 columns.
 U_NAMES = ("cmd", "u_aug", "T_ext", "T_bristle", "dF", "du")
 #: Entries of ξ after the state: 6 inputs and 2 ramp slopes (T_b, dF).
 NXI = 8
 
-# ---- integer constants ``ip``
+# ---- integer constants ``sizes``: linear state size, output rows, positions of δ, δ̇ and ω0 in the state,
+#      bisection levels, tan δ_e correction on (1/0)
 IP_N, IP_NO, IP_ID, IP_IV, IP_IW0, IP_K, IP_TAN = range(7)
 N_IP = 7
-# ---- float constants ``cp``
-CP_H, CP_KCL, CP_UMAX, CP_HEAD, CP_CE, CP_DCMD, CP_DUAUG, CP_S2A, CP_DLIM, CP_CCL = range(10)
+# ---- float constants ``consts``: substep [s], k_c L_bc, u_max, current headroom (R+K_i) i_max, C_e,
+#      PID gains of cmd and u_aug in u_cmd, viscous coefficient inside A, |δ| limit, c_c L_bc
+CP_H, CP_KC_L, CP_UMAX, CP_HEAD, CP_CE, CP_DCMD, CP_DUAUG, CP_VISC_IN_A, CP_DELTA_LIMIT, CP_CC_L = range(10)
 N_CP = 10
-# ---- per-trajectory parameters ``tp``
-TP_E, TP_S0, TP_S1, TP_S2, TP_FC, TP_FS, TP_VS, TP_EN = range(8)
-N_TP = 8
-# ---- per-trajectory float state ``fs``: friction input, PID part of u_cmd, time, divergence time
+# ---- per-trajectory parameters ``params``: the one name -> index map of what a trajectory carries:
+#: freeplay half-width e [rad], the friction law's bristle-model coefficients, friction switch (1/0).
+TRAJECTORY_PARAMS = ("freeplay", *COEFFICIENTS, "enabled")
+TP_INDEX = {name: k for k, name in enumerate(TRAJECTORY_PARAMS)}
+TP_FREEPLAY = TP_INDEX["freeplay"]
+TP_SIGMA0, TP_SIGMA1, TP_SIGMA2 = TP_INDEX["sigma0"], TP_INDEX["sigma1"], TP_INDEX["sigma2"]
+TP_FC, TP_FS, TP_VS = TP_INDEX["Fc"], TP_INDEX["Fs"], TP_INDEX["Vs"]
+TP_ENABLED = TP_INDEX["enabled"]
+N_TP = len(TRAJECTORY_PARAMS)
+# ---- per-trajectory float state ``floats``: friction input, PID part of u_cmd, time, divergence time
 FS_TB, FS_U, FS_T, FS_TDIV = range(4)
 N_FS = 4
-# ---- per-trajectory int state ``is_``
+# ---- per-trajectory int state ``ints``
 IS_R, IS_M, IS_DIV, IS_NFP, IS_NSAT, IS_NSTEP, IS_RCNT, IS_RROW = range(8)
 N_IS = 8
 
-_NONE = 9  # "no change of mode"
-#: Fused multiply-add allowed (``contract`` only: no re-association, so results stay deterministic
-#: and identical between the single and the batched drivers).
-_FM = {"contract"}
+_FM = FASTMATH
 #: Newton correction (relative to the velocity) beyond which the friction solve iterates.
 NEWTON_LINEAR = 0.05
 NEWTON_MAX = 12
 
 
 # ----------------------------------------------------------------------------- model pieces (scalars)
-@njit(cache=True, fastmath=_FM)
-def tan_correction(delta: float, v: float, r: int, e: float, kcl: float, ccl: float, tan_on: bool) -> float:
-    """``dF`` [N]: ``-k_c L (tan δ_e - δ_e) - c_c L (sec²δ_e - 1) δ̇`` in contact, 0 in the gap."""
-    if not tan_on or r == 0:
-        return 0.0
-    de = delta - e * r
-    if abs(de) < 0.05:
-        # tan x - x and tan² x by their series (relative error < 1e-16 for |x| < 0.05):
-        # cheaper than tan() and free of the cancellation in tan x - x
-        x2 = de * de
-        tmx = de * x2 * (1 / 3 + x2 * (2 / 15 + x2 * (17 / 315 + x2 * (62 / 2835 + x2 * (
-            1382 / 155925 + x2 * (21844 / 6081075))))))
-        t = de + tmx
-    else:
-        t = math.tan(de)
-        tmx = t - de
-    return -kcl * tmx - ccl * t * t * v
-
-
-@njit(cache=True, fastmath=_FM)
-def sat_mode_of(u: float, w: float, umax: float, head: float, ce: float) -> int:
-    """Saturation mode of PID output ``u`` [V] at rotor speed ``w`` (as the reference's)."""
-    hi = ce * w + head
-    lo = ce * w - head
-    if u >= min(umax, hi):
-        return 1 if umax <= hi else 2
-    if u <= max(-umax, lo):
-        return -1 if -umax >= lo else -2
-    return 0
-
-
 @njit(cache=True, fastmath=_FM)
 def du_value(m: int, umax: float, head: float) -> float:
     """The ``du`` input of saturation mode ``m``: minus the bound's constant part [V]."""
@@ -130,88 +116,25 @@ def du_value(m: int, umax: float, head: float) -> float:
 
 
 @njit(cache=True, fastmath=_FM)
-def crossed(s: float, r: int, e: float) -> int:
-    """New freeplay regime if switching value ``s`` has left regime ``r``'s interval, else ``_NONE``."""
-    if r == 1:
-        return 0 if s <= e else _NONE
-    if r == -1:
-        return 0 if s >= -e else _NONE
-    if s > e:
-        return 1
-    if s < -e:
-        return -1
-    return _NONE
-
-
-@njit(cache=True, fastmath=_FM)
-def stribeck(v: float, fc: float, fs: float, vs: float) -> float:
-    """``g(v) = F_c + (F_s - F_c) exp(-(v/V_s)²)`` [N·m]."""
-    q = v / vs
-    return fc + (fs - fc) * math.exp(-q * q)
-
-
-@njit(cache=True, fastmath=_FM)
-def bristle_input(z: float, v: float, tp, s2a: float) -> float:
+def bristle_input(z: float, v: float, params, visc_in_A: float) -> float:
     """``T_bristle`` input value at a state: ``σ0 z + σ1 ż + σ2 v - σ2_A v`` (σ2_A: inside ``A``)."""
-    d2 = tp[TP_S2] * tp[TP_EN] - s2a
-    if tp[TP_EN] == 0.0:
-        return d2 * v
-    s0 = tp[TP_S0]
-    zd = v - s0 * abs(v) * z / stribeck(v, tp[TP_FC], tp[TP_FS], tp[TP_VS])
-    return s0 * z + tp[TP_S1] * zd + d2 * v
+    visc_rest = params[TP_SIGMA2] * params[TP_ENABLED] - visc_in_A
+    if params[TP_ENABLED] == 0.0:
+        return visc_rest * v
+    return friction_torque_of(z, v, params[TP_SIGMA0], params[TP_SIGMA1], visc_rest, params[TP_FC],
+                              params[TP_FS], params[TP_VS])
 
 
 @njit(cache=True, fastmath=_FM)
-def _exp_integrals(y: float):
-    """``(e^{-y}, φ1, φ2, ψ1, ψ2)`` of ``y >= 0`` (Taylor polynomials near 0, where the closed forms cancel).
-
-    ``φ1 = (1-e^{-y})/y``, ``φ2 = (y-1+e^{-y})/y²``, ``ψ1 = ∫_0^1 w e^{-yw} dw =
-    (1-e^{-y}(1+y))/y²``, ``ψ2 = (1/2 - ψ1)/y``.
-    """
-    if y < 0.05:
-        # degree-7 Taylor polynomials: truncation below 0.05^8/8! = 1e-15
-        E = 1.0 + y * (-1.0 + y * (1 / 2 + y * (-1 / 6 + y * (1 / 24 + y * (-1 / 120 + y * (
-            1 / 720 + y * (-1 / 5040 + y / 40320)))))))
-        p1 = 1.0 + y * (-1 / 2 + y * (1 / 6 + y * (-1 / 24 + y * (1 / 120 + y * (-1 / 720 + y * (
-            1 / 5040 + y * (-1 / 40320)))))))
-        p2 = 1 / 2 + y * (-1 / 6 + y * (1 / 24 + y * (-1 / 120 + y * (1 / 720 + y * (-1 / 5040 + y * (
-            1 / 40320 + y * (-1 / 362880)))))))
-        q1 = 1 / 2 + y * (-1 / 3 + y * (1 / 8 + y * (-1 / 30 + y * (1 / 144 + y * (-1 / 840 + y * (
-            1 / 5760 + y * (-1 / 45360)))))))
-        q2 = 1 / 3 + y * (-1 / 8 + y * (1 / 30 + y * (-1 / 144 + y * (1 / 840 + y * (-1 / 5760 + y * (
-            1 / 45360 + y * (-1 / 403200)))))))
-        return E, p1, p2, q1, q2
-    em = math.expm1(-y)
-    E = 1.0 + em
-    p1 = -em / y
-    q1 = (1.0 - E * (1.0 + y)) / (y * y)
-    return E, p1, (1.0 - p1) / y, q1, (0.5 - q1) / y
-
-
-@njit(cache=True, fastmath=_FM)
-def _bristle_piece(z: float, v: float, L: float, s0: float, fc: float, fs: float, vs: float):
-    """Bristle solution over ``L`` with ``v`` frozen: ``(z(L), ∫z, ∫u z du)``.
-
-    ``ż = v - a z``, ``a = σ0|v|/g(v)``: ``z(u) = z e^{-au} + v (1-e^{-au})/a``, so
-    ``z(L) = z e^{-y} + v L φ1``, ``∫z = z L φ1 + v L² φ2``, ``∫u z = z L² ψ1 + v L³ ψ2``,
-    ``y = aL`` (exact for any ``y``: stable for any σ0).
-    """
-    if L <= 0.0:
-        return z, 0.0, 0.0
-    y = s0 * abs(v) * L / stribeck(v, fc, fs, vs) if v != 0.0 else 0.0
-    E, p1, p2, q1, q2 = _exp_integrals(y)
-    return z * E + v * L * p1, z * L * p1 + v * L * L * p2, z * L * L * q1 + v * L * L * L * q2
-
-
-@njit(cache=True, fastmath=_FM)
-def bristle_moments(z: float, v0: float, v1: float, h: float, s0: float, s1: float, d2: float, fc: float,
+def bristle_moments(z: float, v0: float, v1: float, h: float, s0: float, s1: float, visc_rest: float,
+                    fc: float,
                     fs: float, vs: float):
     """Bristle state at the step end and the friction input over the step, by moments.
 
     ``v`` is taken linear from ``v0`` to ``v1``; Eq. (13) is solved exactly with ``v``
     frozen at the midpoint of each part, the step being split at a velocity reversal
-    (the kink of ``|v|``) and each side halved. The input ``T(s) = σ0 z + σ1 ż + d2 v``
-    (``d2 = σ2 - σ_A``, ``σ_A v`` being inside ``A``) enters the corrector as the straight
+    (the kink of ``|v|``) and each side halved. The input ``T(s) = σ0 z + σ1 ż + visc_rest v``
+    (``visc_rest = σ2 - σ_A``, ``σ_A v`` being inside ``A``) enters the corrector as the straight
     line ``c0 + c1 s/h`` with the same mean and first moment (``∫ż = Δz`` and
     ``∫sż = h z(h) - ∫z`` exactly), which keeps the kink and the fast bristle
     relaxation of a stiff σ0 from spoiling the fin response.
@@ -232,20 +155,20 @@ def bristle_moments(z: float, v0: float, v1: float, h: float, s0: float, s1: flo
         sb = h if q == nb - 1 else (b1 if q == 0 else (b2 if q == 1 else b3))
         L = sb - sa
         vq = v0 + (v1 - v0) * (0.5 * (sa + sb) / h)
-        zn, jz, jsz = _bristle_piece(zc, vq, L, s0, fc, fs, vs)
+        zn, jz, jsz = bristle_solution(zc, vq, L, s0, fc, fs, vs)
         iz += jz
         isz += jsz + sa * jz
         zc = zn
         sa = sb
-    m0 = (s0 * iz + s1 * (zc - z)) / h + d2 * 0.5 * (v0 + v1)
-    m1 = (s0 * isz + s1 * (h * zc - iz)) / (h * h) + d2 * (v0 / 6.0 + v1 / 3.0)
-    zd = v1 - s0 * abs(v1) * zc / stribeck(v1, fc, fs, vs)
-    return zc, s0 * zc + s1 * zd + d2 * v1, 4.0 * m0 - 6.0 * m1, 12.0 * m1 - 6.0 * m0
+    m0 = (s0 * iz + s1 * (zc - z)) / h + visc_rest * 0.5 * (v0 + v1)
+    m1 = (s0 * isz + s1 * (h * zc - iz)) / (h * h) + visc_rest * (v0 / 6.0 + v1 / 3.0)
+    return (zc, friction_torque_of(zc, v1, s0, s1, visc_rest, fc, fs, vs), 4.0 * m0 - 6.0 * m1,
+            12.0 * m1 - 6.0 * m0)
 
 
 @njit(cache=True, fastmath=_FM)
 def _exp_integrals_d(y: float):
-    """``(r2, dψ2/dy)`` with ``r2 = ∫_0^1 w² e^{-yw} dw`` (for the derivatives of :func:`_exp_integrals`).
+    """``(r2, dψ2/dy)`` with ``r2 = ∫_0^1 w² e^{-yw} dw`` (derivatives of :func:`friction.exp_integrals`).
 
     ``dφ1/dy = -ψ1``, ``dφ2/dy = r2 - ψ1``, ``dψ1/dy = -r2``, ``dψ2/dy = (r2 - ψ2)/y``.
     """
@@ -263,7 +186,8 @@ def _exp_integrals_d(y: float):
 
 
 @njit(cache=True, fastmath=_FM)
-def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: float, d2: float, fc: float,
+def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: float, visc_rest: float,
+                       fc: float,
                        fs: float, vs: float):
     """:func:`bristle_moments` without a velocity reversal, with the derivatives wrt ``v1``.
 
@@ -271,18 +195,15 @@ def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: 
     the frozen midpoint velocity, see :func:`_exp_integrals_d`).
     """
     vq = 0.5 * (v0 + v1)
-    dfs = fs - fc
     if vq != 0.0:
         sg = 1.0 if vq > 0.0 else -1.0
-        eg = math.exp(-(vq / vs) ** 2)
-        g = fc + dfs * eg
-        gp = dfs * eg * (-2.0 * vq / (vs * vs))
+        g, gp = stribeck_level_slope(vq, fc, fs, vs)
         y = s0 * abs(vq) * h / g
         yp = 0.5 * s0 * h * (sg * g - abs(vq) * gp) / (g * g)
     else:
         y = 0.0
         yp = 0.0
-    E, p1, p2, q1, q2 = _exp_integrals(y)
+    E, p1, p2, q1, q2 = exp_integrals(y)
     r2, q2d = _exp_integrals_d(y)
     zh = z * E + vq * h * p1
     zhp = -z * E * yp + 0.5 * h * p1 - vq * h * q1 * yp
@@ -290,32 +211,32 @@ def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: 
     izp = -z * h * q1 * yp + 0.5 * h * h * p2 + vq * h * h * (r2 - q1) * yp
     isz = z * h * h * q1 + vq * h * h * h * q2
     iszp = -z * h * h * r2 * yp + 0.5 * h * h * h * q2 + vq * h * h * h * q2d * yp
-    m0 = (s0 * iz + s1 * (zh - z)) / h + d2 * 0.5 * (v0 + v1)
-    m0p = (s0 * izp + s1 * zhp) / h + 0.5 * d2
-    m1 = (s0 * isz + s1 * (h * zh - iz)) / (h * h) + d2 * (v0 / 6.0 + v1 / 3.0)
-    m1p = (s0 * iszp + s1 * (h * zhp - izp)) / (h * h) + d2 / 3.0
-    e1 = math.exp(-(v1 / vs) ** 2)
-    g1 = fc + dfs * e1
-    g1p = dfs * e1 * (-2.0 * v1 / (vs * vs))
+    m0 = (s0 * iz + s1 * (zh - z)) / h + visc_rest * 0.5 * (v0 + v1)
+    m0p = (s0 * izp + s1 * zhp) / h + 0.5 * visc_rest
+    m1 = (s0 * isz + s1 * (h * zh - iz)) / (h * h) + visc_rest * (v0 / 6.0 + v1 / 3.0)
+    m1p = (s0 * iszp + s1 * (h * zhp - izp)) / (h * h) + visc_rest / 3.0
+    g1, g1p = stribeck_level_slope(v1, fc, fs, vs)
     a1 = abs(v1)
     sg1 = 0.0 if v1 == 0.0 else (1.0 if v1 > 0.0 else -1.0)
-    zd = v1 - s0 * a1 * zh / g1
+    zd = bristle_rate_of(zh, v1, s0, fc, fs, vs)
     zdp = 1.0 - s0 * ((sg1 * zh + a1 * zhp) / g1 - a1 * zh * g1p / (g1 * g1))
-    return (zh, s0 * zh + s1 * zd + d2 * v1, 4.0 * m0 - 6.0 * m1, 12.0 * m1 - 6.0 * m0,
-            zhp, s0 * zhp + s1 * zdp + d2, 4.0 * m0p - 6.0 * m1p, 12.0 * m1p - 6.0 * m0p)
+    return (zh, s0 * zh + s1 * zd + visc_rest * v1, 4.0 * m0 - 6.0 * m1, 12.0 * m1 - 6.0 * m0,
+            zhp, s0 * zhp + s1 * zdp + visc_rest, 4.0 * m0p - 6.0 * m1p, 12.0 * m1p - 6.0 * m0p)
 
 
 @njit(cache=True, fastmath=_FM)
-def friction_moments(z: float, v0: float, v1: float, h: float, s0: float, s1: float, d2: float, fc: float,
+def friction_moments(z: float, v0: float, v1: float, h: float, s0: float, s1: float, visc_rest: float,
+                     fc: float,
                      fs: float, vs: float, en: bool):
-    """:func:`bristle_moments`, or the purely viscous ``d2 v`` (linear in time) without friction."""
+    """:func:`bristle_moments`, or the purely viscous ``visc_rest v`` (linear in time) without friction."""
     if not en:
-        return z, d2 * v1, d2 * v0, d2 * (v1 - v0)
-    return bristle_moments(z, v0, v1, h, s0, s1, d2, fc, fs, vs)
+        return z, visc_rest * v1, visc_rest * v0, visc_rest * (v1 - v0)
+    return bristle_moments(z, v0, v1, h, s0, s1, visc_rest, fc, fs, vs)
 
 
 @njit(cache=True, fastmath=_FM)
-def _moments_and_slope(z: float, v0: float, v: float, h: float, s0: float, s1: float, d2: float, fc: float,
+def _moments_and_slope(z: float, v0: float, v: float, h: float, s0: float, s1: float, visc_rest: float,
+                       fc: float,
                        fs: float, vs: float):
     """:func:`bristle_moments` at end velocity ``v`` and its derivatives wrt ``v``.
 
@@ -323,16 +244,16 @@ def _moments_and_slope(z: float, v0: float, v: float, h: float, s0: float, s1: f
     difference across one.
     """
     if (v0 < 0.0 < v) or (v < 0.0 < v0):
-        za, ta, a0, a1 = bristle_moments(z, v0, v, h, s0, s1, d2, fc, fs, vs)
+        za, ta, a0, a1 = bristle_moments(z, v0, v, h, s0, s1, visc_rest, fc, fs, vs)
         eps = 1e-7 * max(abs(v), 1e-2)
-        zb, tb, b0, b1 = bristle_moments(z, v0, v + eps, h, s0, s1, d2, fc, fs, vs)
+        zb, tb, b0, b1 = bristle_moments(z, v0, v + eps, h, s0, s1, visc_rest, fc, fs, vs)
         return za, ta, a0, a1, (zb - za) / eps, (tb - ta) / eps, (b0 - a0) / eps, (b1 - a1) / eps
-    return bristle_moments_dv(z, v0, v, h, s0, s1, d2, fc, fs, vs)
+    return bristle_moments_dv(z, v0, v, h, s0, s1, visc_rest, fc, fs, vs)
 
 
 @njit(cache=True, fastmath=_FM)
 def implicit_friction(z: float, v0: float, vc: float, g0: float, g1: float, T0: float, h: float, s0: float,
-                      s1: float, d2: float, fc: float, fs: float, vs: float, en: bool):
+                      s1: float, visc_rest: float, fc: float, fs: float, vs: float, en: bool):
     """End velocity and friction input with the friction coupling solved implicitly.
 
     The corrector's end velocity is ``v = vc + g0 (c0 - T0) + g1 c1`` (``g0, g1`` the
@@ -346,10 +267,10 @@ def implicit_friction(z: float, v0: float, vc: float, g0: float, g1: float, T0: 
     Returns ``(v, z(h), T(h), c0, c1)``.
     """
     if not en:
-        # T = d2 v is linear in time: solve v = vc + g0 (d2 v0 - T0) + g1 d2 (v - v0) directly
-        v = (vc + g0 * (d2 * v0 - T0) - g1 * d2 * v0) / (1.0 - g1 * d2)
-        return v, z, d2 * v, d2 * v0, d2 * (v - v0)
-    za, ta, a0, a1, dz, dT, d0_, d1_ = _moments_and_slope(z, v0, vc, h, s0, s1, d2, fc, fs, vs)
+        # T = visc_rest v is linear in time: solve v = vc + g0 (visc_rest v0 - T0) + g1 visc_rest (v - v0)
+        v = (vc + g0 * (visc_rest * v0 - T0) - g1 * visc_rest * v0) / (1.0 - g1 * visc_rest)
+        return v, z, visc_rest * v, visc_rest * v0, visc_rest * (v - v0)
+    za, ta, a0, a1, dz, dT, d0_, d1_ = _moments_and_slope(z, v0, vc, h, s0, s1, visc_rest, fc, fs, vs)
     phi = -g0 * (a0 - T0) - g1 * a1
     den = 1.0 - g0 * d0_ - g1 * d1_
     dv = -phi / den if den > 1e-3 else -phi
@@ -363,7 +284,7 @@ def implicit_friction(z: float, v0: float, vc: float, g0: float, g1: float, T0: 
     else:
         hi = vc
     for _ in range(NEWTON_MAX):
-        za, ta, a0, a1, dz, dT, d0_, d1_ = _moments_and_slope(z, v0, v, h, s0, s1, d2, fc, fs, vs)
+        za, ta, a0, a1, dz, dT, d0_, d1_ = _moments_and_slope(z, v0, v, h, s0, s1, visc_rest, fc, fs, vs)
         phi = v - vc - g0 * (a0 - T0) - g1 * a1
         if phi < 0.0:
             lo = max(lo, v)
@@ -377,13 +298,13 @@ def implicit_friction(z: float, v0: float, vc: float, g0: float, g1: float, T0: 
             v = vn
             break
         v = vn
-    z1, t1, c0, c1 = bristle_moments(z, v0, v, h, s0, s1, d2, fc, fs, vs)
+    z1, t1, c0, c1 = bristle_moments(z, v0, v, h, s0, s1, visc_rest, fc, fs, vs)
     return v, z1, t1, c0, c1
 
 
 # ----------------------------------------------------------------------------- switches
 @njit(cache=True, fastmath=_FM)
-def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp, out, xi, k0: int):
+def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, sizes, consts, out, xi, k0: int):
     """Advance one piece ``h/2^k0`` from ``x`` in modes ``(r, m)`` locating every switch.
 
     The nonlinear inputs are ``w0 + dw·s/τ`` over the piece (``w = (T_b, dF)``). It is
@@ -397,10 +318,10 @@ def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp,
     ``Γ0[:, dF]``; the saturation clip is continuous and needs none.
     Returns ``(r, m, freeplay switches, saturation switches)``; the state is in ``out``.
     """
-    n, no, K, iw0 = ip[IP_N], ip[IP_NO], ip[IP_K], ip[IP_IW0]
+    n, no, K, iw0 = sizes[IP_N], sizes[IP_NO], sizes[IP_K], sizes[IP_IW0]
     nc = n + NXI
-    kcl, umax, head, ce = cp[CP_KCL], cp[CP_UMAX], cp[CP_HEAD], cp[CP_CE]
-    uext = cp[CP_DCMD] * ext[0] + cp[CP_DUAUG] * ext[1]
+    kc_L, umax, head, ce = consts[CP_KC_L], consts[CP_UMAX], consts[CP_HEAD], consts[CP_CE]
+    uext = consts[CP_DCMD] * ext[0] + consts[CP_DUAUG] * ext[1]
     freeplay = e > 0.0
     total = 1 << (K - k0)
     for i in range(n):
@@ -428,7 +349,7 @@ def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp,
             xi[i] = out[i]
         xi[n], xi[n + 1], xi[n + 2] = ext[0], ext[1], ext[2]
         xi[n + 3] = w0[0] + dw[0] * frac
-        xi[n + 4] = w0[1] + dw[1] * frac + kcl * r * e
+        xi[n + 4] = w0[1] + dw[1] * frac + kc_L * r * e
         xi[n + 5] = du_value(m, umax, head)
         xi[n + 6] = dw[0] * sc
         xi[n + 7] = dw[1] * sc
@@ -440,11 +361,11 @@ def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp,
             s_end += MAT[c, q, k, j, n] * xi[j]
             u_end += MAT[c, q, k, j, n + 1] * xi[j]
             w_end += MAT[c, q, k, j, iw0] * xi[j]
-        rn = crossed(s_end, r, e) if freeplay else _NONE
-        mn = sat_mode_of(u_end + uext, w_end, umax, head, ce)
+        rn = regime_change(s_end, r, e) if freeplay else NO_CHANGE
+        mn = saturation_mode(u_end + uext, w_end, umax, head, ce)
         if mn == m:
-            mn = _NONE
-        switch = rn != _NONE or mn != _NONE
+            mn = NO_CHANGE
+        switch = rn != NO_CHANGE or mn != NO_CHANGE
         if switch and k < K:
             # bisect: the switch lies in this piece
             if bis < 0:
@@ -476,7 +397,7 @@ def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp,
                 if t >= bis_end:
                     bis = -1
             continue
-        if rn != _NONE:
+        if rn != NO_CHANGE:
             b = e if (r == 1 or rn == 1) else -e
             f0 = -b  # the switching value at the piece start
             for i in range(n):
@@ -485,7 +406,7 @@ def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp,
             th = f0 / (f0 - f1) if f0 != f1 else 0.0
             th = min(max(th, 0.0), 1.0)
             c_new = 0 if rn == 0 else 1
-            jump = kcl * e * (rn - r)
+            jump = kc_L * e * (rn - r)
             for i in range(n):
                 jump += (rows[c_new, i] - rows[c, i]) * (xi[i] + th * (out[i] - xi[i]))
             wj = (1.0 - th) * jump
@@ -493,7 +414,7 @@ def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp,
                 out[i] += MAT[c_new, q, K, n + 4, i] * wj
             r = rn
             nfp += 1
-        if mn != _NONE:
+        if mn != NO_CHANGE:
             m = mn
             nsat += 1
         bis = -1
@@ -502,13 +423,14 @@ def located_advance(MAT, rows, x, r: int, m: int, ext, w0, dw, e: float, ip, cp,
 
 # ----------------------------------------------------------------------------- substeps
 @njit(cache=True, fastmath=_FM)
-def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_sub: int, ip, cp,
+def advance(MAT, rows, x, floats, ints, params, cmd: float, uaug: float, text: float, n_sub: int, sizes,
+            consts,
             scr, rec, rec_every: int) -> None:
     """Advance one trajectory by ``n_sub`` substeps ``h`` with inputs held (in place).
 
-    ``x`` is the full state (linear part then ``z``); ``fs``/``is_`` its float/int
-    bookkeeping, ``tp`` its parameters, ``scr`` (6, max(n+8, NO)) scratch. Every
-    ``rec_every`` substeps the state goes to row ``is_[IS_RROW]`` of ``rec`` (pass a
+    ``x`` is the full state (linear part then ``z``); ``floats``/``ints`` its float/int
+    bookkeeping, ``params`` its parameters, ``scr`` (6, max(n+8, NO)) scratch. Every
+    ``rec_every`` substeps the state goes to row ``ints[IS_RROW]`` of ``rec`` (pass a
     ``(0, n+1)`` array not to record). Per substep, the fast path (no mode change): one
     product with ``[Φ|Γ0]`` (the predictor), the ``tan δ_e`` correction, the implicit
     friction solve and the ``Γ0/Γ1`` corrector. A mode change sends the step through
@@ -516,15 +438,15 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
     runs over pieces ``h/2^k`` (``k = 0``: whole substeps; the finer levels' matrices
     allow refining a substep). Stops at divergence.
     """
-    n, no, idl, iv, iw0 = ip[IP_N], ip[IP_NO], ip[IP_ID], ip[IP_IV], ip[IP_IW0]
-    tan_on = ip[IP_TAN] != 0
-    h, s2a, kcl, ccl = cp[CP_H], cp[CP_S2A], cp[CP_KCL], cp[CP_CCL]
-    umax, head, ce, lim = cp[CP_UMAX], cp[CP_HEAD], cp[CP_CE], cp[CP_DLIM]
-    uext = cp[CP_DCMD] * cmd + cp[CP_DUAUG] * uaug
-    e = tp[TP_E]
-    en = tp[TP_EN] != 0.0
-    s0, s1, fc, fsl, vs = tp[TP_S0], tp[TP_S1], tp[TP_FC], tp[TP_FS], tp[TP_VS]
-    d2 = tp[TP_S2] * tp[TP_EN] - s2a
+    n, no, idl, iv, iw0 = sizes[IP_N], sizes[IP_NO], sizes[IP_ID], sizes[IP_IV], sizes[IP_IW0]
+    tan_on = sizes[IP_TAN] != 0
+    h, visc_in_A, kc_L, cc_L = consts[CP_H], consts[CP_VISC_IN_A], consts[CP_KC_L], consts[CP_CC_L]
+    umax, head, ce, lim = consts[CP_UMAX], consts[CP_HEAD], consts[CP_CE], consts[CP_DELTA_LIMIT]
+    uext = consts[CP_DCMD] * cmd + consts[CP_DUAUG] * uaug
+    e = params[TP_FREEPLAY]
+    en = params[TP_ENABLED] != 0.0
+    s0, s1, fc, fsl, vs = params[TP_SIGMA0], params[TP_SIGMA1], params[TP_FC], params[TP_FS], params[TP_VS]
+    visc_rest = params[TP_SIGMA2] * params[TP_ENABLED] - visc_in_A
     freeplay = e > 0.0
     xi, xs, xn = scr[0], scr[1], scr[2]
     ext, w0, dw = scr[3], scr[4], scr[5]
@@ -534,27 +456,27 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
     k = 0
     left = 0  # pieces h/2^k left in the current substep
     while done < n_sub:
-        if is_[IS_DIV] != 0:
+        if ints[IS_DIV] != 0:
             break
         if left == 0:
             k = 0
             left = 1
         hk = h / (1 << k)
-        r = is_[IS_R]
+        r = ints[IS_R]
         z = x[n]
         v0 = x[iv]
         d0 = x[idl]
         # the saturation mode follows from the state and the (possibly new) inputs
-        m = sat_mode_of(fs[FS_U] + uext, x[iw0], umax, head, ce)
+        m = saturation_mode(floats[FS_U] + uext, x[iw0], umax, head, ce)
         c = 0 if r == 0 else 1
         q = abs(m)
-        T0 = fs[FS_TB]
-        df0 = tan_correction(d0, v0, r, e, kcl, ccl, tan_on)
+        T0 = floats[FS_TB]
+        df0 = tan_correction(d0, v0, r, e, kc_L, cc_L, tan_on)
         for i in range(n):
             xi[i] = x[i]
         xi[n], xi[n + 1], xi[n + 2] = cmd, uaug, text
         xi[n + 3] = T0
-        xi[n + 4] = df0 + kcl * r * e
+        xi[n + 4] = df0 + kc_L * r * e
         xi[n + 5] = du_value(m, umax, head)
         # predictor xs = [Φ|Γ0] ξ, four columns per pass: the pass-to-pass chain through xs[]
         # is the latency that bounds this product, so fewer passes are faster (measured 1.5x)
@@ -574,8 +496,8 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
             for i in range(no):
                 xs[i] += MAT[c, q, k, j, i] * x0
             j += 1
-        rn = crossed(xs[n], r, e) if freeplay else _NONE
-        slow = rn != _NONE or sat_mode_of(xs[n + 1] + uext, xs[iw0], umax, head, ce) != m
+        rn = regime_change(xs[n], r, e) if freeplay else NO_CHANGE
+        slow = rn != NO_CHANGE or saturation_mode(xs[n + 1] + uext, xs[iw0], umax, head, ce) != m
         nfp = 0
         nsat = 0
         r1 = r
@@ -583,18 +505,18 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
         c1 = 0.0
         ddf = 0.0
         if not slow:
-            ddf = tan_correction(xs[idl], xs[iv], r, e, kcl, ccl, tan_on) - df0
+            ddf = tan_correction(xs[idl], xs[iv], r, e, kc_L, cc_L, tan_on) - df0
             jT, jF = n + 6, n + 7
             vc = xs[iv] + MAT[c, q, k, jF, iv] * ddf
             v1, z1, tb, c0, c1 = implicit_friction(z, v0, vc, MAT[c, q, k, n + 3, iv], MAT[c, q, k, jT, iv],
-                                                   T0, hk, s0, s1, d2, fc, fsl, vs, en)
+                                                   T0, hk, s0, s1, visc_rest, fc, fsl, vs, en)
             dt0 = c0 - T0
             for i in range(no):
                 xn[i] = xs[i] + MAT[c, q, k, n + 3, i] * dt0 + MAT[c, q, k, jT, i] * c1 + \
                     MAT[c, q, k, jF, i] * ddf
             T0 = c0
-            rn = crossed(xn[n], r, e) if freeplay else _NONE
-            slow = rn != _NONE or sat_mode_of(xn[n + 1] + uext, xn[iw0], umax, head, ce) != m
+            rn = regime_change(xn[n], r, e) if freeplay else NO_CHANGE
+            slow = rn != NO_CHANGE or saturation_mode(xn[n + 1] + uext, xn[iw0], umax, head, ce) != m
             if slow:
                 for i in range(n):
                     xs[i] = xn[i]  # a better predictor for the located pass
@@ -602,49 +524,49 @@ def advance(MAT, rows, x, fs, is_, tp, cmd: float, uaug: float, text: float, n_s
             # inputs from the unswitched predictor (or corrector): the switch only moves them at
             # second order, and the located pass takes the switch itself exactly (a located
             # predictor as well was measured to change nothing but the cost)
-            _, _, w0[0], dw[0] = friction_moments(z, v0, xs[iv], hk, s0, s1, d2, fc, fsl, vs, en)
+            _, _, w0[0], dw[0] = friction_moments(z, v0, xs[iv], hk, s0, s1, visc_rest, fc, fsl, vs, en)
             w0[1] = df0
-            dw[1] = tan_correction(xs[idl], xs[iv], r, e, kcl, ccl, tan_on) - df0
-            r1, m1, nfp, nsat = located_advance(MAT, rows, x, r, m, ext, w0, dw, e, ip, cp, xn, xi, k)
+            dw[1] = tan_correction(xs[idl], xs[iv], r, e, kc_L, cc_L, tan_on) - df0
+            r1, m1, nfp, nsat = located_advance(MAT, rows, x, r, m, ext, w0, dw, e, sizes, consts, xn, xi, k)
             v1 = xn[iv]
-            z1, tb, _, _ = friction_moments(z, v0, v1, hk, s0, s1, d2, fc, fsl, vs, en)
+            z1, tb, _, _ = friction_moments(z, v0, v1, hk, s0, s1, visc_rest, fc, fsl, vs, en)
         for i in range(n):
             x[i] = xn[i]
         x[n] = z1
-        fs[FS_TB] = tb
-        fs[FS_U] = xn[n + 1]
-        t0 = fs[FS_T]
-        fs[FS_T] = t0 + hk
-        is_[IS_R] = r1
-        is_[IS_M] = m1
-        is_[IS_NFP] += nfp
-        is_[IS_NSAT] += nsat
+        floats[FS_TB] = tb
+        floats[FS_U] = xn[n + 1]
+        t0 = floats[FS_T]
+        floats[FS_T] = t0 + hk
+        ints[IS_R] = r1
+        ints[IS_M] = m1
+        ints[IS_NFP] += nfp
+        ints[IS_NSAT] += nsat
         d1 = xn[idl]
         left -= 1
         if not (abs(d1) <= lim and math.isfinite(v1) and math.isfinite(tb)):
-            is_[IS_DIV] = 1
+            ints[IS_DIV] = 1
             a0, a1 = abs(d0), abs(d1)
             th = (lim - a0) / (a1 - a0) if (math.isfinite(a1) and a1 > a0) else 1.0
-            fs[FS_TDIV] = t0 + hk * min(max(th, 0.0), 1.0)
+            floats[FS_TDIV] = t0 + hk * min(max(th, 0.0), 1.0)
             break
         if left > 0:
             continue
         done += 1
-        is_[IS_NSTEP] += 1
+        ints[IS_NSTEP] += 1
         if rec.shape[0] > 0:
-            is_[IS_RCNT] += 1
-            if is_[IS_RCNT] == rec_every:
-                is_[IS_RCNT] = 0
-                row = is_[IS_RROW]
+            ints[IS_RCNT] += 1
+            if ints[IS_RCNT] == rec_every:
+                ints[IS_RCNT] = 0
+                row = ints[IS_RROW]
                 if row < rec.shape[0]:
                     for i in range(n + 1):
                         rec[row, i] = x[i]
-                    is_[IS_RROW] = row + 1
+                    ints[IS_RROW] = row + 1
 
 
 # ----------------------------------------------------------------------------- drivers
 @njit(cache=True, fastmath=_FM)
-def run_single(MAT, rows, x, fs, is_, tp, cmd, uaug, text, n_sub: int, n_total: int, ip, cp,
+def run_single(MAT, rows, x, floats, ints, params, cmd, uaug, text, n_sub: int, n_total: int, sizes, consts,
                record_every: int, rec) -> int:
     """Advance one trajectory by ``n_total`` substeps, in control steps of ``n_sub`` substeps.
 
@@ -653,47 +575,53 @@ def run_single(MAT, rows, x, fs, is_, tp, cmd, uaug, text, n_sub: int, n_total: 
     next row of ``rec`` (row 0 is the initial state); returns the number of rows
     written. Stops at divergence.
     """
-    scr = np.empty((6, max(ip[IP_N] + NXI, ip[IP_NO])))
-    is_[IS_RCNT] = 0
-    is_[IS_RROW] = 0
+    scr = np.empty((6, max(sizes[IP_N] + NXI, sizes[IP_NO])))
+    ints[IS_RCNT] = 0
+    ints[IS_RROW] = 0
     if rec.shape[0] > 0:
         rec[0, :] = x
-        is_[IS_RROW] = 1
+        ints[IS_RROW] = 1
     done = 0
     j = 0
-    while done < n_total and is_[IS_DIV] == 0:
+    while done < n_total and ints[IS_DIV] == 0:
         k = min(n_sub, n_total - done)
-        advance(MAT, rows, x, fs, is_, tp, cmd[j], uaug[j], text[j], k, ip, cp, scr, rec, record_every)
+        advance(MAT, rows, x, floats, ints, params, cmd[j], uaug[j], text[j], k, sizes, consts, scr, rec,
+                record_every)
         done += k
         j += 1
-    return is_[IS_RROW]
+    return ints[IS_RROW]
 
 
 @njit(cache=True, parallel=True, fastmath=_FM)
-def step_batch(MAT, rows, slot, X, FS, IS, TP, cmd, uaug, text, n_sub: int, ip, cp, SCR) -> None:
+def step_batch(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: int, sizes, consts,
+               SCR) -> None:
     """``n_sub`` substeps of every trajectory ``b`` (matrix set ``slot[b]``), in parallel.
 
-    ``MAT[s]`` is the matrix set of distinct speed ``s``; ``X (N, n+1)``, ``FS (N, 4)``,
-    ``IS (N, 6)``, ``TP (N, 8)``, inputs ``(N,)``, ``SCR (N, 6, max(n+8, NO))`` scratch.
+    ``MAT[s]`` is the matrix set of distinct speed ``s``; ``X (N, n+1)``, ``FLOATS (N, 4)``,
+    ``INTS (N, 6)``, ``PARAMS (N, 8)``, inputs ``(N,)``, ``SCR (N, 6, max(n+8, NO))`` scratch.
     Trajectories are independent and run :func:`advance`, exactly as one trajectory.
     """
     norec = np.empty((0, X.shape[1]))
     for b in prange(X.shape[0]):
-        advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], cmd[b], uaug[b], text[b], n_sub, ip, cp,
+        advance(MAT[slot[b]], rows, X[b], FLOATS[b], INTS[b], PARAMS[b], cmd[b], uaug[b], text[b], n_sub,
+                sizes, consts,
                 SCR[b], norec, 1)
 
 
 @njit(cache=True, fastmath=_FM)
-def step_batch_serial(MAT, rows, slot, X, FS, IS, TP, cmd, uaug, text, n_sub: int, ip, cp, SCR) -> None:
+def step_batch_serial(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: int, sizes, consts,
+                      SCR) -> None:
     """:func:`step_batch` on one thread (small batches: no thread start-up)."""
     norec = np.empty((0, X.shape[1]))
     for b in range(X.shape[0]):
-        advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], cmd[b], uaug[b], text[b], n_sub, ip, cp,
+        advance(MAT[slot[b]], rows, X[b], FLOATS[b], INTS[b], PARAMS[b], cmd[b], uaug[b], text[b], n_sub,
+                sizes, consts,
                 SCR[b], norec, 1)
 
 
 @njit(cache=True, parallel=True, fastmath=_FM)
-def run_batch(MAT, rows, slot, X, FS, IS, TP, cmd, uaug, text, n_sub: int, n_ctrl: int, ip, cp, SCR,
+def run_batch(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: int, n_ctrl: int, sizes,
+              consts, SCR,
               rec_index: int, REC) -> None:
     """``n_ctrl`` control steps of every trajectory with inputs held, recording one state.
 
@@ -702,10 +630,10 @@ def run_batch(MAT, rows, slot, X, FS, IS, TP, cmd, uaug, text, n_sub: int, n_ctr
     """
     norec = np.empty((0, X.shape[1]))
     for b in prange(X.shape[0]):
-        Ms, xb, fb, ib, tb, sb = MAT[slot[b]], X[b], FS[b], IS[b], TP[b], SCR[b]
+        Ms, xb, fb, ib, tb, sb = MAT[slot[b]], X[b], FLOATS[b], INTS[b], PARAMS[b], SCR[b]
         REC[b, 0] = xb[rec_index]
         for j in range(n_ctrl):
-            advance(Ms, rows, xb, fb, ib, tb, cmd[b], uaug[b], text[b], n_sub, ip, cp, sb, norec, 1)
+            advance(Ms, rows, xb, fb, ib, tb, cmd[b], uaug[b], text[b], n_sub, sizes, consts, sb, norec, 1)
             REC[b, j + 1] = xb[rec_index] if ib[IS_DIV] == 0 else np.nan
 
 

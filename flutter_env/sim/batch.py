@@ -32,10 +32,14 @@ import numpy as np
 
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import FinActuatorSystem
+from flutter_env.model.friction import friction_torque_of
+from flutter_env.model.motor import saturation_mode
+from flutter_env.model.screw_fork import initial_regime
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim.fast import (
     DEFAULT_LEVELS,
     DEFAULT_SUBSTEP,
+    FRICTION_COLUMNS,
     MatrixSets,
     kernel_constants,
     n_out,
@@ -47,19 +51,17 @@ from flutter_env.sim.fast import (
 MAX_SPEEDS = 2048
 #: Below this many trajectory-substeps per call the batch runs on one thread (no thread wake-up).
 SERIAL_WORK = 256
-_LUGRE_KEYS = ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "Vs", "enabled")
-_TP_INDEX = {"sigma0": kr.TP_S0, "sigma1": kr.TP_S1, "sigma2": kr.TP_S2, "Fc": kr.TP_FC, "Fs": kr.TP_FS,
-             "Vs": kr.TP_VS, "enabled": kr.TP_EN}
 
 
 def bristle_inputs(z: np.ndarray, v: np.ndarray, tp: np.ndarray, s2a: float) -> np.ndarray:
-    """Vectorised :func:`flutter_env.sim._kernels.bristle_input` over trajectories (rows of ``tp``)."""
-    en = tp[:, kr.TP_EN]
-    d2 = tp[:, kr.TP_S2] * en - s2a
-    s0 = tp[:, kr.TP_S0]
-    g = tp[:, kr.TP_FC] + (tp[:, kr.TP_FS] - tp[:, kr.TP_FC]) * np.exp(-((v / tp[:, kr.TP_VS]) ** 2))
-    zd = v - s0 * np.abs(v) * z / g
-    return np.where(en != 0, s0 * z + tp[:, kr.TP_S1] * zd + d2 * v, d2 * v)
+    """:func:`flutter_env.sim._kernels.bristle_input` over trajectories (rows of ``tp``).
+
+    ``σ0 z + σ1 ż + (σ2 - σ_A) v`` with friction, ``(0 - σ_A) v`` without (σ_A inside ``A``).
+    """
+    en = tp[:, kr.TP_ENABLED] != 0
+    s0, s1, s2, fc, fs, vs = (np.ascontiguousarray(tp[:, col]) for col in FRICTION_COLUMNS)
+    d2 = np.where(en, s2, 0.0) - s2a
+    return np.where(en, friction_torque_of(z, v, s0, s1, d2, fc, fs, vs), d2 * v)
 
 
 def _per_traj(value, n: int, name: str) -> np.ndarray:
@@ -135,22 +137,11 @@ class BatchStepper:
         if idx.dtype == bool:
             idx = np.flatnonzero(idx)
         m = idx.size
-        if freeplay is not None:
-            e = _per_traj(freeplay, m, "freeplay")
-            if np.any(e < 0):
-                raise ParameterError("freeplay must be >= 0")
-            self.TP[idx, kr.TP_E] = e
+        fp = None if freeplay is None else _per_traj(freeplay, m, "freeplay")
+        fr = None
         if friction:
-            unknown = set(friction) - set(_LUGRE_KEYS)
-            if unknown:
-                raise ParameterError(f"unknown LuGre parameters {sorted(unknown)}")
-            for key, val in friction.items():
-                v = _per_traj(val, m, key)
-                if key == "enabled":
-                    v = (v != 0).astype(float)
-                elif np.any(v <= 0):
-                    raise ParameterError(f"LuGre {key} must be > 0")
-                self.TP[idx, _TP_INDEX[key]] = v
+            fr = {k: (v if k == "model" else _per_traj(v, m, k)) for k, v in friction.items()}
+        self.TP[idx] = trajectory_params(self.system, freeplay=fp, friction=fr, base=self.TP[idx])
 
     def reset(self, index=None, *, speeds=None, delta0=0.0, x0: np.ndarray | None = None,
               cmd=0.0, u_aug=0.0) -> None:
@@ -183,21 +174,18 @@ class BatchStepper:
         self.FS[idx] = 0.0
         self.IS[idx] = 0
         tp = self.TP[idx]
-        v, z = xs[:, ip[kr.IP_IV]], xs[:, n]
-        self.FS[idx, kr.FS_TB] = bristle_inputs(z, v, tp, float(cp[kr.CP_S2A]))
+        v, z = np.ascontiguousarray(xs[:, ip[kr.IP_IV]]), np.ascontiguousarray(xs[:, n])
+        self.FS[idx, kr.FS_TB] = bristle_inputs(z, v, tp, float(cp[kr.CP_VISC_IN_A]))
         u_lin = xs[:, :n] @ self.rows[3]
         self.FS[idx, kr.FS_U] = u_lin
         self.FS[idx, kr.FS_TDIV] = np.nan
         s = xs[:, :n] @ self.rows[2]
-        e = tp[:, kr.TP_E]
-        r = np.where(s > e, 1, np.where(s < -e, -1, 0))
-        r[np.abs(np.abs(s) - e) < 1e-15] = 0
-        r[e <= 0] = 1
-        self.IS[idx, kr.IS_R] = r
+        self.IS[idx, kr.IS_R] = [initial_regime(float(a), float(b)) for a, b in zip(s, tp[:, kr.TP_FREEPLAY],
+                                                                                    strict=True)]
         u = u_lin + cp[kr.CP_DCMD] * _per_traj(cmd, m, "cmd") + cp[kr.CP_DUAUG] * _per_traj(u_aug, m, "u_aug")
         w = xs[:, ip[kr.IP_IW0]]
         lim = (cp[kr.CP_UMAX], cp[kr.CP_HEAD], cp[kr.CP_CE])
-        self.IS[idx, kr.IS_M] = [kr.sat_mode_of(float(a), float(b), *lim) for a, b in zip(u, w, strict=True)]
+        self.IS[idx, kr.IS_M] = [saturation_mode(float(a), float(b), *lim) for a, b in zip(u, w, strict=True)]
 
     def _release_states(self, d0: np.ndarray) -> np.ndarray:
         """Initial states for release angles ``d0`` (``system.initial_state``, vectorised when affine)."""

@@ -62,6 +62,9 @@ import scipy.linalg as sla
 
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, FinActuatorSystem
+from flutter_env.model.friction import COEFFICIENTS, friction_torque_of, model_coefficients
+from flutter_env.model.motor import saturation_mode, terminal_voltage
+from flutter_env.model.screw_fork import fork_force_vectors, has_tan_correction, initial_regime
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim.reference import Trajectory
 
@@ -74,22 +77,39 @@ _B_COLS = (0, 1, 2, IN_TB, IN_DF, IN_DU)
 
 
 # ----------------------------------------------------------------------------- matrices
-def _expm_blocks(A: np.ndarray, B: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(Φ, Γ0, Γ1)`` over ``tau`` from one balanced expm of the augmented matrix.
+def balanced_expm(M: np.ndarray) -> np.ndarray:
+    """``e^M`` of a badly scaled matrix: balanced first, then the compiled Padé-13 expm.
 
-    ``ξ = (x, u, r)`` with ``ẋ = A x + B u``, ``u̇[3:5] = r/τ``, ``ṙ = 0``: the top row of
-    ``e^{Mτ}`` is ``[Φ, Γ0, Γ1]`` (``Γ1`` the response to unit ramps of ``T_b`` and
-    ``dF``). Balancing first matters: the raw matrix has a norm ~1e11 (gear scales).
-    The exponential is :func:`flutter_env.sim._kernels.expm` (no threaded BLAS).
+    Balancing matters here: the model's augmented matrices have norms ~1e11 (gear
+    scales), which an unbalanced scaling-and-squaring handles with a needlessly large
+    number of squarings. The exponential is :func:`flutter_env.sim._kernels.expm`
+    (no threaded BLAS, see there).
     """
-    n, m = A.shape[0], B.shape[1]
-    M = np.zeros((n + m + 2, n + m + 2))
+    Mb, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
+    return kr.expm(Mb) * sc[:, None] / sc[None, :]
+
+
+def hold_maps(A: np.ndarray, B: np.ndarray, tau: float, ramps: Sequence[int] = ()
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(Φ, Γ0, Γ1)`` of ``ẋ = A x + B u`` over ``tau`` from one expm of the augmented matrix.
+
+    ``Φ = e^{Aτ}``, ``Γ0 = ∫_0^τ e^{A(τ-s)} ds B`` (zero-order hold) and ``Γ1`` the
+    response to unit ramps ``s/τ`` of the inputs ``ramps`` (``(n, len(ramps))``).
+    ``ξ = (x, u, r)`` with ``ẋ = A x + B u``, ``u̇[ramps] = r/τ``, ``ṙ = 0``: the top row
+    of ``e^{Mτ}`` is ``[Φ, Γ0, Γ1]`` (:func:`balanced_expm`).
+    """
+    n, m, nr = A.shape[0], B.shape[1], len(ramps)
+    M = np.zeros((n + m + nr, n + m + nr))
     M[:n, :n] = A * tau
     M[:n, n:n + m] = B * tau
-    M[n + 3, n + m] = M[n + 4, n + m + 1] = 1.0
-    Mb, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
-    E = kr.expm(Mb) * sc[:, None] / sc[None, :]
+    for j, col in enumerate(ramps):
+        M[n + col, n + m + j] = 1.0
+    E = balanced_expm(M)
     return E[:n, :n].copy(), E[:n, n:n + m].copy(), E[:n, n + m:].copy()
+
+
+#: Inputs of the kernels' maps that get a ramp response Γ1: ``T_b`` and ``dF`` (columns 3, 4 of U_NAMES).
+_RAMPS = (3, 4)
 
 
 def n_out(n: int) -> int:
@@ -110,9 +130,9 @@ def discretise(A: np.ndarray, B: np.ndarray, h: float, levels: int, extra_rows: 
     K = int(levels)
     out = np.zeros((K + 1, n + kr.NXI, n_out(n)))
     extra = np.ascontiguousarray(extra_rows, dtype=float)
-    kr.put_level(*_expm_blocks(A, B, h), out, 0, n, extra)
+    kr.put_level(*hold_maps(A, B, h, _RAMPS), out, 0, n, extra)
     if K > 0:
-        kr.square_levels(*_expm_blocks(A, B, h / 2**K), K, out, n, extra)
+        kr.square_levels(*hold_maps(A, B, h / 2**K, _RAMPS), K, out, n, extra)
     return out
 
 
@@ -125,16 +145,11 @@ def kernel_rows(system: FinActuatorSystem) -> np.ndarray:
     """
     sc = system.params.screw
     lay = system.layout
-    n, nm = lay.n_lin, lay.n_mech
-    idl = nm - 1
-    rows = np.zeros((4, n))
+    rows = np.zeros((4, lay.n_lin))
     for c in (0, 1):
-        if c == 0 and sc.freeplay_model == "relative":
-            continue
-        f = np.zeros(nm)
-        f[3], f[idl] = sc.lead_ratio, -c * sc.Lbc
-        rows[c, lay.pos] = sc.kc * f
-        rows[c, lay.vel] = sc.cc * f
+        travel, _ = fork_force_vectors(sc, c, lay.n_mech)
+        rows[c, lay.pos] = sc.kc * travel
+        rows[c, lay.vel] = sc.cc * travel
     rows[2] = system.switch_row
     rows[3] = system.u_cmd_row[0]
     return rows
@@ -149,8 +164,8 @@ def viscous_in_A(system: FinActuatorSystem) -> float:
     """
     if not system.friction_on:
         return 0.0
-    fr = system.params.friction
-    return fr.sigma2 + fr.sigma1
+    c = system.friction_coefficients
+    return c["sigma2"] + c["sigma1"]
 
 
 def mode_matrices(system: FinActuatorSystem, speed: float) -> list[list[tuple[np.ndarray, np.ndarray]]]:
@@ -171,7 +186,7 @@ def mode_matrices(system: FinActuatorSystem, speed: float) -> list[list[tuple[np
         B = np.asarray(B)[:, _B_COLS]
         # the bristle damping σ1 (as ż ≈ δ̇) joins σ2 inside A (viscous_in_A); the friction
         # input then carries σ0 z + σ1 (ż - δ̇) for the system's own LuGre values
-        s2_in_assembly = system.params.friction.sigma2 if system.friction_on else 0.0
+        s2_in_assembly = system.friction_coefficients["sigma2"] if system.friction_on else 0.0
         A[:, system.i_delta_dot] += (visc - s2_in_assembly) * B[:, 3]
         bdu = B[:, 5]
         row = []
@@ -293,58 +308,67 @@ def kernel_constants(system: FinActuatorSystem, substep: float, levels: int,
     ip[kr.IP_IV] = system.i_delta_dot
     ip[kr.IP_IW0] = system.idx["omega0"]
     ip[kr.IP_K] = int(levels)
-    # the tan δ_e correction exists in contact for the paper's dead zone (as in the assembly)
-    ip[kr.IP_TAN] = 1 if (sc.fork_kinematics == "tan" and sc.freeplay_model != "relative") else 0
+    ip[kr.IP_TAN] = 1 if has_tan_correction(sc) else 0
     cp = np.zeros(kr.N_CP)
     cp[kr.CP_H] = substep
-    cp[kr.CP_KCL] = sc.kc * sc.Lbc
-    cp[kr.CP_CCL] = sc.cc * sc.Lbc
+    cp[kr.CP_KC_L] = sc.kc * sc.Lbc
+    cp[kr.CP_CC_L] = sc.cc * sc.Lbc
     cp[kr.CP_UMAX] = mo.u_max
-    cp[kr.CP_HEAD] = mo.resistance_total * mo.i_max
+    cp[kr.CP_HEAD] = mo.current_headroom
     cp[kr.CP_CE] = mo.Ce
     cp[kr.CP_DCMD] = du[0]
     cp[kr.CP_DUAUG] = du[1]
-    cp[kr.CP_S2A] = viscous_in_A(system)
-    cp[kr.CP_DLIM] = delta_limit
+    cp[kr.CP_VISC_IN_A] = viscous_in_A(system)
+    cp[kr.CP_DELTA_LIMIT] = delta_limit
     return ip, cp, kernel_rows(system)
 
 
-def trajectory_params(system: FinActuatorSystem, *, freeplay: float | None = None,
-                      friction: dict | None = None) -> np.ndarray:
-    """Per-trajectory parameter vector ``tp`` (freeplay [rad], LuGre σ0 σ1 σ2 Fc Fs Vs, enabled).
+#: Columns of ``tp`` holding the friction coefficients, in the order of :data:`COEFFICIENTS`.
+FRICTION_COLUMNS = [kr.TP_INDEX[k] for k in COEFFICIENTS]
+#: Keys a friction override may carry: the six parameters, the switch, and the law.
+FRICTION_KEYS = (*COEFFICIENTS, "enabled", "model")
 
-    Defaults are the system's own; ``friction`` may override any of ``sigma0, sigma1,
-    sigma2, Fc, Fs, Vs, enabled``.
+
+def trajectory_params(system: FinActuatorSystem, *, freeplay=None, friction: dict | None = None,
+                      base: np.ndarray | None = None) -> np.ndarray:
+    """Per-trajectory parameter vector(s) ``tp`` (layout :data:`~flutter_env.sim._kernels.TRAJECTORY_PARAMS`).
+
+    The one path from parameters to the kernels: ``base`` (a ``tp`` or a ``(m, N_TP)``
+    stack; default the system's own freeplay and friction) with ``freeplay`` [rad] and
+    ``friction`` overrides applied. ``friction`` may give any of ``sigma0 sigma1 sigma2
+    Fc Fs Vs enabled`` (numbers or one per trajectory) and ``model`` (a friction law,
+    default the system's); the parameters go through the law's map to the bristle-model
+    coefficients (:func:`flutter_env.model.friction.model_coefficients`; a projection,
+    so values already mapped may serve as ``base``).
     """
-    fr = system.params.friction
-    vals = {"sigma0": fr.sigma0, "sigma1": fr.sigma1, "sigma2": fr.sigma2, "Fc": fr.Fc, "Fs": fr.Fs,
-            "Vs": fr.Vs, "enabled": system.friction_on}
+    if base is None:
+        base = np.empty(kr.N_TP)
+        base[kr.TP_FREEPLAY] = system.e
+        base[FRICTION_COLUMNS] = list(system.friction_coefficients.values())
+        base[kr.TP_ENABLED] = 1.0 if system.friction_on else 0.0
+    tp = np.array(base, dtype=float)
+    if freeplay is not None:
+        e = np.asarray(freeplay, dtype=float)
+        if np.any(e < 0) or not np.all(np.isfinite(e)):
+            raise ParameterError("freeplay must be >= 0")
+        tp[..., kr.TP_FREEPLAY] = e
     if friction:
-        unknown = set(friction) - set(vals)
+        unknown = set(friction) - set(FRICTION_KEYS)
         if unknown:
-            raise ParameterError(f"unknown LuGre parameters {sorted(unknown)}")
-        vals.update(friction)
-    tp = np.empty(kr.N_TP)
-    tp[kr.TP_E] = system.e if freeplay is None else float(freeplay)
-    tp[kr.TP_S0], tp[kr.TP_S1], tp[kr.TP_S2] = vals["sigma0"], vals["sigma1"], vals["sigma2"]
-    tp[kr.TP_FC], tp[kr.TP_FS], tp[kr.TP_VS] = vals["Fc"], vals["Fs"], vals["Vs"]
-    tp[kr.TP_EN] = 1.0 if vals["enabled"] else 0.0
-    if tp[kr.TP_E] < 0 or not np.all(tp[kr.TP_S0:kr.TP_EN] > 0):
-        raise ParameterError("freeplay must be >= 0 and the LuGre parameters > 0")
+            raise ParameterError(f"unknown friction parameters {sorted(unknown)} (allowed: {FRICTION_KEYS})")
+        values = {k: tp[..., col] for k, col in zip(COEFFICIENTS, FRICTION_COLUMNS, strict=True)}
+        for k in COEFFICIENTS:
+            if k in friction:
+                v = np.asarray(friction[k], dtype=float)
+                if not np.all(v > 0):
+                    raise ParameterError(f"friction {k} must be > 0")
+                values[k] = np.broadcast_to(v, tp.shape[:-1])
+        coeffs = model_coefficients(str(friction.get("model", system.params.friction.model)), values)
+        for k, col in zip(COEFFICIENTS, FRICTION_COLUMNS, strict=True):
+            tp[..., col] = coeffs[k]
+        if "enabled" in friction:
+            tp[..., kr.TP_ENABLED] = (np.asarray(friction["enabled"], dtype=float) != 0).astype(float)
     return tp
-
-
-def initial_regime(s: float, e: float) -> int:
-    """Freeplay regime of a start switching value ``s`` (+1 when ``e = 0``; on a corner: the gap)."""
-    if e <= 0:
-        return 1
-    if abs(abs(s) - e) < 1e-15:
-        return 0
-    if s > e:
-        return 1
-    if s < -e:
-        return -1
-    return 0
 
 
 def init_bookkeeping(x: np.ndarray, tp: np.ndarray, ip: np.ndarray, cp: np.ndarray, rows: np.ndarray,
@@ -353,12 +377,12 @@ def init_bookkeeping(x: np.ndarray, tp: np.ndarray, ip: np.ndarray, cp: np.ndarr
     n = int(ip[kr.IP_N])
     fs = np.zeros(kr.N_FS)
     is_ = np.zeros(kr.N_IS, dtype=np.int64)
-    fs[kr.FS_TB] = kr.bristle_input(float(x[n]), float(x[ip[kr.IP_IV]]), tp, float(cp[kr.CP_S2A]))
+    fs[kr.FS_TB] = kr.bristle_input(float(x[n]), float(x[ip[kr.IP_IV]]), tp, float(cp[kr.CP_VISC_IN_A]))
     fs[kr.FS_U] = float(rows[3] @ x[:n])
     fs[kr.FS_TDIV] = np.nan
-    is_[kr.IS_R] = initial_regime(float(rows[2] @ x[:n]), float(tp[kr.TP_E]))
+    is_[kr.IS_R] = initial_regime(float(rows[2] @ x[:n]), float(tp[kr.TP_FREEPLAY]))
     u = fs[kr.FS_U] + cp[kr.CP_DCMD] * cmd + cp[kr.CP_DUAUG] * u_aug
-    is_[kr.IS_M] = kr.sat_mode_of(u, float(x[ip[kr.IP_IW0]]), cp[kr.CP_UMAX], cp[kr.CP_HEAD], cp[kr.CP_CE])
+    is_[kr.IS_M] = saturation_mode(u, float(x[ip[kr.IP_IW0]]), cp[kr.CP_UMAX], cp[kr.CP_HEAD], cp[kr.CP_CE])
     return fs, is_
 
 
@@ -478,22 +502,23 @@ def signals(system: FinActuatorSystem, states: np.ndarray, cmd: np.ndarray, u_au
     cu, du = system.u_cmd_row
     nl = system.layout.n_lin
     u_cmd = states[:, :nl] @ cu + du[0] * cmd + du[1] * u_aug
-    w = states[:, idx["omega0"]]
-    head = mo.resistance_total * mo.i_max
-    lo = np.minimum(np.maximum(-mo.u_max, mo.Ce * w - head), mo.u_max)
-    hi = np.maximum(np.minimum(mo.u_max, mo.Ce * w + head), -mo.u_max)
-    volt = np.clip(u_cmd, lo, hi)
+    volt = terminal_voltage(u_cmd, states[:, idx["omega0"]], mo.u_max, mo.current_headroom, mo.Ce)
     v = states[:, idx["delta_dot"]]
-    z = states[:, -1]
     tp = trajectory_params(system) if tp is None else tp
-    if tp[kr.TP_EN]:
-        s0, s1, s2 = tp[kr.TP_S0], tp[kr.TP_S1], tp[kr.TP_S2]
-        g = tp[kr.TP_FC] + (tp[kr.TP_FS] - tp[kr.TP_FC]) * np.exp(-((v / tp[kr.TP_VS]) ** 2))
-        tf = s0 * z + s1 * (v - s0 * np.abs(v) * z / g) + s2 * v
-    else:
-        tf = np.zeros_like(v)
+    tf = friction_torques(states[:, -1], v, tp)
     return {"delta": states[:, idx["delta"]], "delta_dot": v, "current": states[:, idx["i"]],
             "voltage": volt, "friction_torque": tf, "friction_power": tf * v}
+
+
+def friction_torques(z: np.ndarray, v: np.ndarray, tp: np.ndarray) -> np.ndarray:
+    """Friction torque ``T_f`` [N·m] (Eq. 13) at bristle states ``z`` and rates ``v``, 0 where switched off.
+
+    ``tp`` is one parameter vector or one row per entry of ``z``, ``v``.
+    """
+    coeffs = [float(tp[col]) if tp.ndim == 1 else np.ascontiguousarray(tp[:, col])
+              for col in FRICTION_COLUMNS]
+    tf = friction_torque_of(np.asarray(z, dtype=float), np.asarray(v, dtype=float), *coeffs)
+    return np.where(tp[..., kr.TP_ENABLED] != 0, tf, 0.0)
 
 
 def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delta0: float = 0.0, *,

@@ -25,7 +25,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, INPUTS, FinActuatorSystem
-from flutter_env.model.friction import stribeck
+from flutter_env.model.friction import friction_torque_of, stribeck_level_slope
+from flutter_env.model.motor import saturation_mode, terminal_voltage, voltage_limits
+from flutter_env.model.screw_fork import has_tan_correction, initial_regime
 
 # saturation modes: 0 linear, +1/-1 at the supply limit, +2/-2 at the current limit
 SAT_MODES = (-2, -1, 0, 1, 2)
@@ -68,14 +70,13 @@ def output_signals(system: FinActuatorSystem, states: np.ndarray, cmd: np.ndarra
     cu, du = system.u_cmd_row
     nl = system.layout.n_lin
     u_cmd = states[:, :nl] @ cu + du[0] * cmd + du[1] * u_aug
-    bounds = np.array([system.voltage_bounds(w) for w in states[:, idx["omega0"]]]).reshape(-1, 2)
-    volt = np.clip(u_cmd, bounds[:, 0], bounds[:, 1])
-    v = states[:, idx["delta_dot"]]
-    z = states[:, -1]
+    mo = system.params.motor
+    volt = terminal_voltage(u_cmd, np.ascontiguousarray(states[:, idx["omega0"]]), mo.u_max,
+                            mo.current_headroom, mo.Ce)
+    v = np.ascontiguousarray(states[:, idx["delta_dot"]])
+    z = np.ascontiguousarray(states[:, -1])
     if system.friction_on:
-        fr = system.params.friction
-        zd = v - fr.sigma0 * np.abs(v) * z / stribeck(fr, v)
-        tf = fr.sigma0 * z + fr.sigma1 * zd + fr.sigma2 * v
+        tf = friction_torque_of(z, v, *system.friction_coefficients.values())
     else:
         tf = np.zeros_like(v)
     return {"delta": states[:, idx["delta"]], "delta_dot": v, "current": states[:, idx["i"]],
@@ -94,8 +95,8 @@ class _ModeRHS:
         self.id, self.iv, self.iw0 = sys.i_delta, sys.i_delta_dot, sys.idx["omega0"]
         self.cu, self.du_row = sys.u_cmd_row
         mo = sys.params.motor
-        self.U, self.head, self.Ce = mo.u_max, mo.resistance_total * mo.i_max, mo.Ce
-        self.fr = sys.params.friction
+        self.U, self.head, self.Ce = mo.u_max, mo.current_headroom, mo.Ce
+        self.fr = sys.friction_coefficients
 
     def _text(self, t: float) -> float:
         return float(self.t_ext(t)) if callable(self.t_ext) else float(self.t_ext)
@@ -139,17 +140,16 @@ class _ModeRHS:
         v, z, d = y[self.iv], y[-1], y[self.id]
         if sys.friction_on:
             fr = self.fr
-            g = float(stribeck(fr, v))
-            dg = (fr.Fs - fr.Fc) * math.exp(-((v / fr.Vs) ** 2)) * (-2.0 * v / fr.Vs**2)
-            a = fr.sigma0 * self.vs
+            g, dg = stribeck_level_slope(v, fr["Fc"], fr["Fs"], fr["Vs"])
+            a = fr["sigma0"] * self.vs
             dzd_dz = -a * v / g
             dzd_dv = 1.0 - a * z * (g - v * dg) / (g * g)
             J[n, n] = dzd_dz
             J[n, self.iv] = dzd_dv
-            J[:n, n] += self.B[:, IN_TB] * (fr.sigma0 + fr.sigma1 * dzd_dz)
-            J[:n, self.iv] += self.B[:, IN_TB] * (fr.sigma1 * dzd_dv)
+            J[:n, n] += self.B[:, IN_TB] * (fr["sigma0"] + fr["sigma1"] * dzd_dz)
+            J[:n, self.iv] += self.B[:, IN_TB] * (fr["sigma1"] * dzd_dv)
         sc = sys.params.screw
-        if sc.fork_kinematics == "tan" and self.fp != 0 and sc.freeplay_model == "paper":
+        if has_tan_correction(sc) and self.fp != 0:
             de = d - sys.e * self.fp
             tt = math.tan(de)
             sec2 = 1.0 + tt * tt
@@ -191,8 +191,8 @@ class _ModeRHS:
         U, head, Ce, w0 = self.U, self.head, self.Ce, self.iw0
         s = self.sat
         if s == 0:
-            make(lambda t, y: self.u_cmd(y) - min(U, Ce * y[w0] + head), 1, ("sat", "up"))
-            make(lambda t, y: self.u_cmd(y) - max(-U, Ce * y[w0] - head), -1, ("sat", "down"))
+            make(lambda t, y: self.u_cmd(y) - voltage_limits(y[w0], U, head, Ce)[1], 1, ("sat", "up"))
+            make(lambda t, y: self.u_cmd(y) - voltage_limits(y[w0], U, head, Ce)[0], -1, ("sat", "down"))
         elif s == 1:
             make(lambda t, y: self.u_cmd(y) - U, -1, ("sat", 0))
             make(lambda t, y: Ce * y[w0] + head - U, -1, ("sat", 2))
@@ -211,12 +211,7 @@ class _ModeRHS:
 
 def _sat_mode(sys: FinActuatorSystem, u_cmd: float, w0: float) -> int:
     mo = sys.params.motor
-    head = mo.resistance_total * mo.i_max
-    if u_cmd >= min(mo.u_max, mo.Ce * w0 + head):
-        return 1 if mo.u_max <= mo.Ce * w0 + head else 2
-    if u_cmd <= max(-mo.u_max, mo.Ce * w0 - head):
-        return -1 if -mo.u_max >= mo.Ce * w0 - head else -2
-    return 0
+    return int(saturation_mode(float(u_cmd), float(w0), mo.u_max, mo.current_headroom, mo.Ce))
 
 
 def simulate_reference(system: FinActuatorSystem, speed: float, duration: float, delta0: float = 0.0,
@@ -233,9 +228,7 @@ def simulate_reference(system: FinActuatorSystem, speed: float, duration: float,
     t0_wall = time.perf_counter()
     y = system.initial_state(delta0) if x0 is None else np.array(x0, dtype=float)
     atol = atol_scale * system.state_scales()
-    fp = system.regime_of(system.switch_value(y))
-    if system.e > 0 and abs(abs(system.switch_value(y)) - system.e) < 1e-15:
-        fp = 0
+    fp = int(initial_regime(system.switch_value(y), system.e))
     sat = _sat_mode(system, system.u_cmd(y, cmd, u_aug), y[system.idx["omega0"]])
     v = y[system.i_delta_dot]
     if v != 0.0:
