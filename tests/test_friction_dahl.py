@@ -59,11 +59,17 @@ def test_dahl_steady_sliding_torque_has_no_stribeck_peak(v):
 
 
 def test_dahl_pre_sliding_stiffness_is_sigma0():
-    z, h, v = 0.0, 1e-6, 1e-3  # 1 µrad of travel from rest
-    for _ in range(1000):
-        z = fr.bristle_update(DAHL, z, v, h)
-    x = v * h * 1000
-    assert fr.friction_torque(DAHL, z, 0.0) / x == pytest.approx(DAHL.sigma0, rel=1e-4)
+    # from rest, travel x at constant v: z = (F_c/σ0)(1 - exp(-σ0 x/F_c)) exactly (Dahl's curve),
+    # so T_f = σ0 z has the stiffness σ0 at x = 0
+    for x in (1e-8, 1e-6, 1e-3):
+        z, n, v = 0.0, 1000, 1e-3
+        for _ in range(n):
+            z = fr.bristle_update(DAHL, z, v, x / v / n)
+        exact = DAHL.Fc / DAHL.sigma0 * -math.expm1(-DAHL.sigma0 * x / DAHL.Fc)
+        assert z == pytest.approx(exact, rel=1e-10)
+    x = 1e-8
+    z = fr.bristle_update(DAHL, 0.0, 1e-3, x / 1e-3)
+    assert fr.friction_torque(DAHL, z, 0.0) / x == pytest.approx(DAHL.sigma0, rel=1e-5)
 
 
 def test_dahl_exact_bristle_update_matches_radau():
@@ -121,9 +127,8 @@ def test_dahl_from_the_cli():
 
 
 def test_dahl_in_the_envs():
-    import gymnasium as gym
-
     from flutter_env.envs.fin_flutter import FinFlutterEnv
+    from flutter_env.envs.vector import FinFlutterVectorEnv
 
     kw = {"episode_duration": 0.03, "friction": "nominal", "params": {"friction.model": "dahl"}}
     env = FinFlutterEnv(**kw)
@@ -141,8 +146,7 @@ def test_dahl_in_the_envs():
     # a custom design selects the law for an otherwise LuGre model, and the vector env agrees
     custom = {"episode_duration": 0.03, "friction": {"model": "dahl"}}
     single = FinFlutterEnv(**custom)
-    venv = gym.make_vec("flutter_env/FinFlutter-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                        **custom)
+    venv = FinFlutterVectorEnv(num_envs=2, **custom)
     o1, _ = single.reset(seed=5)
     ov, _ = venv.reset(seed=[5, 6])
     np.testing.assert_array_equal(o1, ov[0])
