@@ -39,8 +39,11 @@ import numpy as np
 
 from flutter_env.errors import ParameterError
 from flutter_env.model import friction as friction_model
+from flutter_env.model import gears as gear_model
 from flutter_env.model import motor as motor_model
+from flutter_env.model import pid as pid_model
 from flutter_env.model import screw_fork as screw_model
+from flutter_env.model import sensor as sensor_model
 from flutter_env.model.aero import PistonTheoryAero
 from flutter_env.model.fin import AeroMatrices, FinStructure
 from flutter_env.model.fin_plate import build_plate_fin
@@ -156,15 +159,13 @@ class FinActuatorSystem:
     @cached_property
     def u_cmd_row(self) -> tuple[np.ndarray, np.ndarray]:
         """``u_cmd = c·x + d·u``: the PID output plus augmentation before saturation."""
-        p = self.params.pid
+        terms = pid_model.output_terms(self.params.pid)
         c = np.zeros(self.layout.n_lin)
         d = np.zeros(len(INPUTS))
-        ys, xi, xd = self.idx["ys"], self.idx["xi"], self.idx["xd"]
-        c[ys] = -p.kp - p.kd / p.tau_d
-        c[xi] = p.ki
-        c[xd] = p.kd / p.tau_d
-        d[IN_CMD] = p.kp
-        d[IN_UAUG] = 1.0
+        for name in ("ys", "xi", "xd"):
+            c[self.idx[name]] = terms[name]
+        d[IN_CMD] = terms["cmd"]
+        d[IN_UAUG] = terms["u_aug"]
         return c, d
 
     # ------------------------------------------------------------ linear part
@@ -184,38 +185,18 @@ class FinActuatorSystem:
         M = np.zeros((nm, nm))
         C = np.zeros((nm, nm))
         K = np.zeros((nm, nm))
-        M[0, 0], M[1, 1], M[2, 2], M[3, 3] = mo.Jm, ge.J1, ge.J2, sc.Jsg
         M[4:, 4:] = self.fin.mass + aero.mass
         C[4:, 4:] = self.fin.damping + aero.damping
         K[4:, 4:] = self.fin.stiffness + aero.stiffness
-
-        def spring(mat, a, b, k):  # torsional element between DOFs a and b
-            mat[a, a] += k
-            mat[b, b] += k
-            mat[a, b] -= k
-            mat[b, a] -= k
-
-        spring(K, 0, 1, ge.km)
-        spring(C, 0, 1, ge.cm)
-        spring(K, 2, 3, sc.kz)
-        spring(C, 2, 3, sc.cz)
-        C[0, 0] += mo.bm
-        C[1, 1] += ge.b1
-        C[2, 2] += ge.b2
-        C[3, 3] += sc.b3
-        # mesh: generalized force on θ1 is -r1 F_g, on θ2 is +r2 F_g
-        gvec = np.zeros(nm)
-        gvec[1], gvec[2] = ge.r1, -ge.r2  # F_g = k_g gvec·θ
-        K += ge.kg * np.outer(gvec, gvec)
-        C += ge.cg * np.outer(gvec, gvec)
+        # the actuator chain θ0 (rotor) - θ1 (gear 1) - θ2 (gear 2) - θ3 (screw), each component's terms
+        f_i = np.zeros(nm)
+        screw_model.add_screw_terms(sc, M, K, C, gear2=2, screw=3)
+        gear_model.add_gear_terms(ge, M, K, C, rotor=0, gear1=1, gear2=2)
+        motor_model.add_rotor_terms(mo, M, C, f_i, rotor=0)
         # fork, Eq. (11): F = k_c Δx + c_c dΔx/dt + ...; screw gets -(ρ/η) F, fin gets +L F
-        fvec, react = screw_model.fork_force_vectors(sc, regime, nm)
-        K -= sc.kc * np.outer(react, fvec)
-        C -= sc.cc * np.outer(react, fvec)
+        react = screw_model.add_fork_terms(sc, K, C, regime)
         if self.friction_on:
             C[idl, idl] += self.friction_coefficients["sigma2"]
-        f_i = np.zeros(nm)
-        f_i[0] = mo.Km
         G = np.zeros((nm, len(INPUTS)))
         G[idl, IN_TEXT] = 1.0
         G[idl, IN_TB] = -1.0
@@ -248,12 +229,8 @@ class FinActuatorSystem:
         ys, ysd, xi, xd = (self.idx[k] for k in ("ys", "ys_dot", "xi", "xd"))
         mo, pid, se = p.motor, p.pid, p.sensor
         cu, du = self.u_cmd_row
-        # motor winding, Eq. (6): L di/dt = u_m - (R + K_i) i - C_e ω0,  u_m = u_cmd - du
-        A[ii, :] += cu / mo.L
-        B[ii, :] += du / mo.L
-        B[ii, IN_DU] -= 1.0 / mo.L
-        A[ii, ii] -= mo.resistance_total / mo.L
-        A[ii, vel.start] -= mo.Ce / mo.L
+        # motor winding, Eq. (6); u_m = u_cmd - du
+        motor_model.add_winding_row(mo, A[ii], B[ii], cu, du, current=ii, speed=vel.start, clip_input=IN_DU)
         # mechanics
         Minv = np.linalg.inv(M)
         A[pos, vel] = np.eye(nm)
@@ -266,22 +243,14 @@ class FinActuatorSystem:
         if m:
             A[xa, vel.start + 4: vel.stop] = aero.lag_in
             A[xa, xa] = aero.lag_rate
-        # sensor, Eq. (15)
-        w = se.omega
-        A[ys, ysd] = 1.0
-        A[ysd, ys] = -w * w
-        A[ysd, ysd] = -2.0 * se.damping * w
+        # sensor, Eq. (15): the fin angle δ, or the fork angle ρ θ3 / L_bc (the actuator output)
         if se.location == "fin":
-            A[ysd, self.i_delta] = w * w
-        else:  # fork angle ρ θ3 / L_bc, the actuator output before the freeplay
-            A[ysd, self.idx["theta3"]] = w * w * p.screw.lead_ratio / p.screw.Lbc
-        # PID: x_i' = e - du/(K_i T_t);  x_d' = (y_s - x_d)/τ_d
-        A[xi, ys] = -1.0
-        B[xi, IN_CMD] = 1.0
-        if pid.ki > 0:
-            B[xi, IN_DU] = -1.0 / (pid.ki * pid.t_aw)
-        A[xd, ys] = 1.0 / pid.tau_d
-        A[xd, xd] = -1.0 / pid.tau_d
+            sensor_model.add_sensor_rows(se, A, ys, ysd, reads=self.i_delta)
+        else:
+            sensor_model.add_sensor_rows(se, A, ys, ysd, reads=self.idx["theta3"],
+                                         gain=p.screw.lead_ratio, length=p.screw.Lbc)
+        # PID states and anti-windup
+        pid_model.add_pid_rows(pid, A, B, ys, xi, xd, cmd_input=IN_CMD, clip_input=IN_DU)
         A.setflags(write=False)
         B.setflags(write=False)
         if len(self._cache) > 256:

@@ -20,8 +20,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from flutter_env.errors import check_nonnegative, check_positive
 from flutter_env.model._fields import param
+from flutter_env.model.elements import add_torsion
 
 
 @dataclass(frozen=True)
@@ -57,3 +60,23 @@ class GearPairParams:
 def mesh_force(p: GearPairParams, theta1: float, theta2: float) -> float:
     """Eq. (10): elastic mesh force [N]."""
     return p.kg * (theta1 * p.r1 - theta2 * p.r2)
+
+
+def add_gear_terms(p: GearPairParams, M: np.ndarray, K: np.ndarray, C: np.ndarray, rotor: int, gear1: int,
+                   gear2: int) -> None:
+    """Matrix terms of the connection shaft ``k_m`` and the gear pair, Eq. (8)-(10).
+
+    Inertias ``J_1, J_2``, the shaft ``k_m, c_m`` between the motor ``rotor`` and ``gear1``,
+    the bearing drags ``b_1, b_2`` and the mesh ``F_g = k_g (r_1θ1 - r_2θ2) + c_g (…)``,
+    whose generalized forces are ``-r_1 F_g`` on ``gear1`` and ``+r_2 F_g`` on ``gear2``.
+    """
+    M[gear1, gear1] += p.J1
+    M[gear2, gear2] += p.J2
+    add_torsion(K, rotor, gear1, p.km)
+    add_torsion(C, rotor, gear1, p.cm)
+    C[gear1, gear1] += p.b1
+    C[gear2, gear2] += p.b2
+    mesh = np.zeros(M.shape[0])
+    mesh[gear1], mesh[gear2] = p.r1, -p.r2  # F_g = k_g mesh·θ
+    K += p.kg * np.outer(mesh, mesh)
+    C += p.cg * np.outer(mesh, mesh)

@@ -135,3 +135,27 @@ def voltage_bounds(p: DCMotorParams, speed: float) -> tuple[float, float]:
     """Admissible terminal voltage interval [V] at rotor speed ``speed`` [rad/s] (:func:`voltage_limits`)."""
     lo, hi = voltage_limits(float(speed), p.u_max, p.current_headroom, p.Ce)
     return float(lo), float(hi)
+
+
+# ----------------------------------------------------------------------------- matrix terms (assembly)
+def add_rotor_terms(p: DCMotorParams, M: np.ndarray, C: np.ndarray, torque_per_amp: np.ndarray,
+                    rotor: int) -> None:
+    """Eq. (5), (7): rotor inertia ``J_m``, drag ``b_m`` and the torque ``K_m i`` on DOF ``rotor``."""
+    M[rotor, rotor] += p.Jm
+    C[rotor, rotor] += p.bm
+    torque_per_amp[rotor] = p.Km
+
+
+def add_winding_row(p: DCMotorParams, a_row: np.ndarray, b_row: np.ndarray, voltage_state: np.ndarray,
+                    voltage_input: np.ndarray, current: int, speed: int, clip_input: int) -> None:
+    """Eq. (6) as the current's row of ``ẋ = A x + B u``: ``L di/dt = u_m - (R + K_i) i - C_e ω0``.
+
+    The terminal voltage is ``u_m = voltage_state·x + voltage_input·u - du`` (the PID output
+    less the clip excess ``du``, input ``clip_input``); ``current`` and ``speed`` are the
+    positions of ``i`` and ``ω0`` in the state.
+    """
+    a_row += voltage_state / p.L
+    b_row += voltage_input / p.L
+    b_row[clip_input] -= 1.0 / p.L
+    a_row[current] -= p.resistance_total / p.L
+    a_row[speed] -= p.Ce / p.L

@@ -5,7 +5,7 @@ Continuous-time law on the error ``e = δ_cmd - y_s`` (SI units)::
     u_cmd = K_p e + K_i x_i + K_d d + u_aug                 [V]
     d     = -(y_s - x_d)/τ_d,   dx_d/dt = (y_s - x_d)/τ_d   filtered derivative of -y_s
     dx_i/dt = e + (u_m - u_cmd)/(K_i T_t)                   back-calculation anti-windup
-    u_m   = clip(u_cmd, lo, hi)                             supply/current limits (motor)
+    u_m   = clip(u_cmd, lo, hi)                             supply/current limits (motor.terminal_voltage)
 
 The derivative acts on the measurement, not on the error, so command steps do not
 kick the motor. ``u_aug`` is the agent's additive voltage (zero: PID alone).
@@ -14,6 +14,8 @@ kick the motor. ``u_aug`` is the agent's additive voltage (zero: PID alone).
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 from flutter_env.errors import check_nonnegative, check_positive
 from flutter_env.model._fields import param
@@ -40,6 +42,23 @@ class PIDParams:
         check_positive("pid.t_aw", self.t_aw)
 
 
-def saturate(u: float, lo: float, hi: float) -> float:
-    """Clip ``u`` to ``[lo, hi]``."""
-    return lo if u < lo else hi if u > hi else u
+def output_terms(p: PIDParams) -> dict[str, float]:
+    """Coefficients of ``u_cmd = K_p e + K_i x_i + K_d d + u_aug`` on ``y_s, x_i, x_d, δ_cmd, u_aug``.
+
+    In V per unit of each (V/rad for the angles, 1 for ``u_aug``).
+    """
+    return {"ys": -p.kp - p.kd / p.tau_d, "xi": p.ki, "xd": p.kd / p.tau_d, "cmd": p.kp, "u_aug": 1.0}
+
+
+def add_pid_rows(p: PIDParams, A: np.ndarray, B: np.ndarray, ys: int, xi: int, xd: int, cmd_input: int,
+                 clip_input: int) -> None:
+    """The controller states' rows: ``x_i' = δ_cmd - y_s - du/(K_i T_t)``, ``x_d' = (y_s - x_d)/τ_d``.
+
+    ``du`` (input ``clip_input``) is the clip excess ``u_cmd - u_m``: back-calculation anti-windup.
+    """
+    A[xi, ys] = -1.0
+    B[xi, cmd_input] = 1.0
+    if p.ki > 0:
+        B[xi, clip_input] = -1.0 / (p.ki * p.t_aw)
+    A[xd, ys] = 1.0 / p.tau_d
+    A[xd, xd] = -1.0 / p.tau_d

@@ -34,6 +34,7 @@ from numba import njit
 
 from flutter_env.errors import ParameterError, check_nonnegative, check_positive, check_range
 from flutter_env.model._fields import param
+from flutter_env.model.elements import add_torsion
 from flutter_env.model.jit import FASTMATH
 
 FORK_KINEMATICS = ("tan", "linear")
@@ -198,6 +199,28 @@ def fork_force_vectors(p: ScrewForkParams, regime: int, n_mech: int) -> tuple[np
     reaction = np.zeros(n_mech)
     reaction[3], reaction[i_delta] = -rho_s / p.eta, L
     return travel, reaction
+
+
+def add_screw_terms(p: ScrewForkParams, M: np.ndarray, K: np.ndarray, C: np.ndarray, gear2: int,
+                    screw: int) -> None:
+    """Matrix terms of the gear-screw shaft ``k_z, c_z`` (Eq. 12) and the screw (``J_sg``, ``b_3``)."""
+    M[screw, screw] += p.Jsg
+    add_torsion(K, gear2, screw, p.kz)
+    add_torsion(C, gear2, screw, p.cz)
+    C[screw, screw] += p.b3
+
+
+def add_fork_terms(p: ScrewForkParams, K: np.ndarray, C: np.ndarray, regime: int) -> np.ndarray:
+    """Matrix terms of the fork contact in ``regime`` (Eq. 11); returns the reaction vector.
+
+    ``K -= k_c reaction ⊗ travel``, ``C -= c_c reaction ⊗ travel`` (:func:`fork_force_vectors`);
+    the returned reaction maps extra contact force (the ``tan`` correction, the regime's
+    offset ``k_c L e r``) to generalized forces.
+    """
+    travel, reaction = fork_force_vectors(p, regime, K.shape[0])
+    K -= p.kc * np.outer(reaction, travel)
+    C -= p.cc * np.outer(reaction, travel)
+    return reaction
 
 
 def has_tan_correction(p: ScrewForkParams) -> bool:

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from flutter_env.errors import ParameterError, check_positive, check_range
 from flutter_env.model._fields import param
 
@@ -48,3 +50,17 @@ def sensor_response(p: SensorParams, omega: float) -> complex:
     w = p.omega
     s = 1j * omega
     return w * w / (s * s + 2.0 * p.damping * w * s + w * w)
+
+
+def add_sensor_rows(p: SensorParams, A: np.ndarray, ys: int, ys_dot: int, reads: int, gain: float = 1.0,
+                    length: float = 1.0) -> None:
+    """Eq. (15) as rows of ``A``: ``ÿ_s = ω_s² (θ - y_s) - 2 ξ ω_s ẏ_s``, ``θ = gain·x[reads]/length``.
+
+    The read angle is a state (the fin angle δ) or an arc over a radius (the fork angle,
+    nut travel ``ρ θ3`` over the fork length ``L_bc``).
+    """
+    w = p.omega
+    A[ys, ys_dot] = 1.0
+    A[ys_dot, ys] = -w * w
+    A[ys_dot, ys_dot] = -2.0 * p.damping * w
+    A[ys_dot, reads] = w * w * gain / length
