@@ -190,3 +190,23 @@ def test_balanced_zero_order_hold_matches_the_unbalanced_one():
                                atol=1e-8)
     np.testing.assert_allclose(Bd / sc[:, None], E[:n, n:] / sc[:, None], rtol=1e-6, atol=1e-6 * np.max(
         np.abs(Bd / sc[:, None])))
+
+
+def test_dahl_in_a_study_matches_run_release():
+    from flutter_env.analysis.studies import Variant, run_study
+    from flutter_env.sim.release import ReleaseCase, run_release
+
+    base = default_params()
+    common = {"delta0_deg": 1.0, "freeplay_deg": 0.2, "friction": True}
+    dahl = Variant("dahl", sets=(("friction.model", "dahl"),), **common)
+    lugre = Variant("lugre", **common)
+    speed = 760.0  # Dahl (no bristle damping σ1) keeps a freeplay LCO here, LuGre damps it out
+    lines = run_study(base, [dahl, lugre], [speed], duration=1.0, progress=False)
+    ref, _ = run_release(dahl.params(base), ReleaseCase(speed=speed, duration=1.0, delta0_deg=1.0,
+                                                        integrator="fast"))
+    assert dahl.params(base).friction.model == "dahl"
+    assert lines[0]["classification"][0] == ref["classification"]
+    assert lines[0]["amplitude_deg"][0] == pytest.approx(ref["amplitude_deg"], rel=1e-9, abs=1e-12)
+    assert lines[0]["frequency_hz"][0] == pytest.approx(ref["frequency_hz"], rel=1e-9, abs=1e-12)
+    # (classification labels are left to sim.metrics: compare amplitudes, 0.12 deg against 0.003 deg)
+    assert lines[0]["amplitude_deg"][0] > 10 * lines[1]["amplitude_deg"][0]
