@@ -32,15 +32,12 @@ import numpy as np
 
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import FinActuatorSystem
-from flutter_env.model.friction import friction_torque_of
-from flutter_env.model.motor import saturation_mode
-from flutter_env.model.screw_fork import initial_regime
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim.fast import (
     DEFAULT_LEVELS,
     DEFAULT_SUBSTEP,
-    FRICTION_COLUMNS,
     MatrixSets,
+    init_bookkeeping,
     kernel_constants,
     n_out,
     substeps_per_control,
@@ -51,17 +48,6 @@ from flutter_env.sim.fast import (
 MAX_SPEEDS = 2048
 #: Below this many trajectory-substeps per call the batch runs on one thread (no thread wake-up).
 SERIAL_WORK = 256
-
-
-def bristle_inputs(z: np.ndarray, v: np.ndarray, tp: np.ndarray, s2a: float) -> np.ndarray:
-    """:func:`flutter_env.sim._kernels.bristle_input` over trajectories (rows of ``tp``).
-
-    ``σ0 z + σ1 ż + (σ2 - σ_A) v`` with friction, ``(0 - σ_A) v`` without (σ_A inside ``A``).
-    """
-    en = tp[:, kr.TP_ENABLED] != 0
-    s0, s1, s2, fc, fs, vs = (np.ascontiguousarray(tp[:, col]) for col in FRICTION_COLUMNS)
-    d2 = np.where(en, s2, 0.0) - s2a
-    return np.where(en, friction_torque_of(z, v, s0, s1, d2, fc, fs, vs), d2 * v)
 
 
 def _per_traj(value, n: int, name: str) -> np.ndarray:
@@ -169,23 +155,11 @@ class BatchStepper:
             xs = np.asarray(x0, dtype=float).reshape(m, self.n + 1)
         else:
             xs = self._release_states(_per_traj(delta0, m, "delta0"))
-        n, ip, cp = self.n, self.ip, self.cp
         self.X[idx] = xs
-        self.FS[idx] = 0.0
-        self.IS[idx] = 0
-        tp = self.TP[idx]
-        v, z = np.ascontiguousarray(xs[:, ip[kr.IP_IV]]), np.ascontiguousarray(xs[:, n])
-        self.FS[idx, kr.FS_TB] = bristle_inputs(z, v, tp, float(cp[kr.CP_VISC_IN_A]))
-        u_lin = xs[:, :n] @ self.rows[3]
-        self.FS[idx, kr.FS_U] = u_lin
-        self.FS[idx, kr.FS_TDIV] = np.nan
-        s = xs[:, :n] @ self.rows[2]
-        self.IS[idx, kr.IS_R] = [initial_regime(float(a), float(b)) for a, b in zip(s, tp[:, kr.TP_FREEPLAY],
-                                                                                    strict=True)]
-        u = u_lin + cp[kr.CP_DCMD] * _per_traj(cmd, m, "cmd") + cp[kr.CP_DUAUG] * _per_traj(u_aug, m, "u_aug")
-        w = xs[:, ip[kr.IP_IW0]]
-        lim = (cp[kr.CP_UMAX], cp[kr.CP_HEAD], cp[kr.CP_CE])
-        self.IS[idx, kr.IS_M] = [saturation_mode(float(a), float(b), *lim) for a, b in zip(u, w, strict=True)]
+        cmds, uaugs = _per_traj(cmd, m, "cmd"), _per_traj(u_aug, m, "u_aug")
+        for j, i in enumerate(idx):  # the single trajectory's bookkeeping, row by row
+            self.FS[i], self.IS[i] = init_bookkeeping(self.X[i], self.TP[i], self.ip, self.cp, self.rows,
+                                                      float(cmds[j]), float(uaugs[j]))
 
     def _release_states(self, d0: np.ndarray) -> np.ndarray:
         """Initial states for release angles ``d0`` (``system.initial_state``, vectorised when affine)."""

@@ -371,19 +371,25 @@ def trajectory_params(system: FinActuatorSystem, *, freeplay=None, friction: dic
     return tp
 
 
-def init_bookkeeping(x: np.ndarray, tp: np.ndarray, ip: np.ndarray, cp: np.ndarray, rows: np.ndarray,
-                     cmd: float = 0.0, u_aug: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Float and int bookkeeping ``(fs, is_)`` of a trajectory starting at full state ``x``."""
-    n = int(ip[kr.IP_N])
-    fs = np.zeros(kr.N_FS)
-    is_ = np.zeros(kr.N_IS, dtype=np.int64)
-    fs[kr.FS_TB] = kr.bristle_input(float(x[n]), float(x[ip[kr.IP_IV]]), tp, float(cp[kr.CP_VISC_IN_A]))
-    fs[kr.FS_U] = float(rows[3] @ x[:n])
-    fs[kr.FS_TDIV] = np.nan
-    is_[kr.IS_R] = initial_regime(float(rows[2] @ x[:n]), float(tp[kr.TP_FREEPLAY]))
-    u = fs[kr.FS_U] + cp[kr.CP_DCMD] * cmd + cp[kr.CP_DUAUG] * u_aug
-    is_[kr.IS_M] = saturation_mode(u, float(x[ip[kr.IP_IW0]]), cp[kr.CP_UMAX], cp[kr.CP_HEAD], cp[kr.CP_CE])
-    return fs, is_
+def init_bookkeeping(x: np.ndarray, params: np.ndarray, sizes: np.ndarray, consts: np.ndarray,
+                     rows: np.ndarray, cmd: float = 0.0, u_aug: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Float and int bookkeeping ``(floats, ints)`` of a trajectory starting at full state ``x``.
+
+    ``params`` its trajectory parameters, ``sizes``/``consts``/``rows`` the kernel constants
+    (:func:`kernel_constants`); ``cmd``/``u_aug`` set the initial saturation mode.
+    """
+    n = int(sizes[kr.IP_N])
+    floats = np.zeros(kr.N_FS)
+    ints = np.zeros(kr.N_IS, dtype=np.int64)
+    floats[kr.FS_TB] = kr.bristle_input(float(x[n]), float(x[sizes[kr.IP_IV]]), params,
+                                        float(consts[kr.CP_VISC_IN_A]))
+    floats[kr.FS_U] = float(rows[3] @ x[:n])
+    floats[kr.FS_TDIV] = np.nan
+    ints[kr.IS_R] = initial_regime(float(rows[2] @ x[:n]), float(params[kr.TP_FREEPLAY]))
+    u = floats[kr.FS_U] + consts[kr.CP_DCMD] * cmd + consts[kr.CP_DUAUG] * u_aug
+    ints[kr.IS_M] = saturation_mode(u, float(x[sizes[kr.IP_IW0]]), consts[kr.CP_UMAX], consts[kr.CP_HEAD],
+                                    consts[kr.CP_CE])
+    return floats, ints
 
 
 def substeps_per_control(control_dt: float, substep: float) -> int:
