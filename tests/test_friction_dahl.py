@@ -114,10 +114,10 @@ def test_dahl_through_the_batch_path_of_the_studies():
 
 def test_dahl_from_the_cli():
     out = subprocess.run([sys.executable, "-m", "flutter_env", "simulate", "--set", "friction.model=dahl",
-                          "--duration", "0.05", "--json"], capture_output=True, text=True, timeout=300)
+                          "--duration", "0.3", "--json"], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     dahl = json.loads(out.stdout)
-    out = subprocess.run([sys.executable, "-m", "flutter_env", "simulate", "--duration", "0.05", "--json"],
+    out = subprocess.run([sys.executable, "-m", "flutter_env", "simulate", "--duration", "0.3", "--json"],
                          capture_output=True, text=True, timeout=300)
     lugre = json.loads(out.stdout)
     assert dahl != lugre

@@ -208,9 +208,10 @@ def bristle_solution(z: float, v: float, L: float, sigma0: float, Fc: float, Fs:
 
 # ----------------------------------------------------------------------------- parameter-set forms
 def stribeck(p: LuGreParams, v: float | np.ndarray) -> float | np.ndarray:
-    """``g(v)`` of Eq. (13) [N·m] for the coefficients of ``p``."""
+    """``g(v)`` of Eq. (13) [N·m] for the coefficients of ``p`` (numbers or arrays)."""
     c = p.coefficients()
-    return stribeck_level(v, c["Fc"], c["Fs"], c["Vs"])
+    # the compiled form's own source run by NumPy: no array specialisation to compile
+    return stribeck_level.py_func(v, c["Fc"], c["Fs"], c["Vs"])
 
 
 def bristle_rate(p: LuGreParams, z: float, v: float) -> float:

@@ -508,7 +508,8 @@ def signals(system: FinActuatorSystem, states: np.ndarray, cmd: np.ndarray, u_au
     cu, du = system.u_cmd_row
     nl = system.layout.n_lin
     u_cmd = states[:, :nl] @ cu + du[0] * cmd + du[1] * u_aug
-    volt = terminal_voltage(u_cmd, states[:, idx["omega0"]], mo.u_max, mo.current_headroom, mo.Ce)
+    volt = terminal_voltage(np.ascontiguousarray(u_cmd), np.ascontiguousarray(states[:, idx["omega0"]]),
+                            mo.u_max, mo.current_headroom, mo.Ce)
     v = states[:, idx["delta_dot"]]
     tp = trajectory_params(system) if tp is None else tp
     tf = friction_torques(states[:, -1], v, tp)
@@ -521,10 +522,13 @@ def friction_torques(z: np.ndarray, v: np.ndarray, tp: np.ndarray) -> np.ndarray
 
     ``tp`` is one parameter vector or one row per entry of ``z``, ``v``.
     """
-    coeffs = [float(tp[col]) if tp.ndim == 1 else np.ascontiguousarray(tp[:, col])
-              for col in FRICTION_COLUMNS]
-    tf = friction_torque_of(np.asarray(z, dtype=float), np.asarray(v, dtype=float), *coeffs)
-    return np.where(tp[..., kr.TP_ENABLED] != 0, tf, 0.0)
+    z = np.ascontiguousarray(z, dtype=float)
+    v = np.ascontiguousarray(v, dtype=float)
+    rows = np.broadcast_to(tp, (*v.shape, kr.N_TP))
+    # every argument an array of one layout: one compiled specialisation serves all callers
+    coeffs = [np.ascontiguousarray(rows[..., col]) for col in FRICTION_COLUMNS]
+    tf = friction_torque_of(z, v, *coeffs)
+    return np.where(rows[..., kr.TP_ENABLED] != 0, tf, 0.0)
 
 
 def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delta0: float = 0.0, *,

@@ -71,12 +71,12 @@ def output_signals(system: FinActuatorSystem, states: np.ndarray, cmd: np.ndarra
     nl = system.layout.n_lin
     u_cmd = states[:, :nl] @ cu + du[0] * cmd + du[1] * u_aug
     mo = system.params.motor
-    volt = terminal_voltage(u_cmd, np.ascontiguousarray(states[:, idx["omega0"]]), mo.u_max,
-                            mo.current_headroom, mo.Ce)
+    volt = terminal_voltage(np.ascontiguousarray(u_cmd), np.ascontiguousarray(states[:, idx["omega0"]]),
+                            mo.u_max, mo.current_headroom, mo.Ce)
     v = np.ascontiguousarray(states[:, idx["delta_dot"]])
     z = np.ascontiguousarray(states[:, -1])
-    if system.friction_on:
-        tf = friction_torque_of(z, v, *system.friction_coefficients.values())
+    if system.friction_on:  # coefficients as arrays: the compiled form's one array specialisation
+        tf = friction_torque_of(z, v, *(np.full(v.shape, c) for c in system.friction_coefficients.values()))
     else:
         tf = np.zeros_like(v)
     return {"delta": states[:, idx["delta"]], "delta_dot": v, "current": states[:, idx["i"]],
