@@ -158,6 +158,14 @@ def bristle_rate_of(z, v, sigma0, Fc, Fs, Vs):
     return bristle_rate_branch(z, v, np.abs(v), sigma0, Fc, Fs, Vs)
 
 
+def bristle_rate_partials(z: float, v: float, sign: float, sigma0: float, Fc: float, Fs: float, Vs: float
+                          ) -> tuple[float, float]:
+    """``(∂ż/∂z, ∂ż/∂v)`` of Eq. (13) on the branch ``|v| = sign·v`` (the reference's Jacobian)."""
+    g, dg = stribeck_level_slope(v, Fc, Fs, Vs)
+    a = sigma0 * sign
+    return -a * v / g, 1.0 - a * z * (g - v * dg) / (g * g)
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def friction_torque_of(z, v, sigma0, sigma1, sigma2, Fc, Fs, Vs):
     """Eq. (13): ``T_f = σ0 z + σ1 ż + σ2 v`` [N·m]."""

@@ -180,6 +180,15 @@ def tan_correction(delta: float, delta_dot: float, r: int, e: float, kc_L: float
     return -kc_L * tmx - cc_L * t * t * delta_dot
 
 
+def tan_correction_partials(delta: float, delta_dot: float, r: int, e: float, kc_L: float, cc_L: float
+                            ) -> tuple[float, float]:
+    """``(∂dF/∂δ, ∂dF/∂δ̇)`` of :func:`tan_correction` in contact regime ``r`` (the reference's Jacobian)."""
+    de = delta - e * r
+    t = math.tan(de)
+    sec2 = 1.0 + t * t
+    return -kc_L * (sec2 - 1.0) - cc_L * 2.0 * sec2 * t * delta_dot, -cc_L * (sec2 - 1.0)
+
+
 def fork_force_vectors(p: ScrewForkParams, regime: int, n_mech: int) -> tuple[np.ndarray, np.ndarray]:
     """Matrix terms of the fork contact (Eq. 11) on the mechanical DOFs ``(θ0..θ3, fin..., δ)``.
 

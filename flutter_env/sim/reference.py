@@ -25,9 +25,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, INPUTS, FinActuatorSystem
-from flutter_env.model.friction import friction_torque_of, stribeck_level_slope
+from flutter_env.model.friction import bristle_rate_partials, friction_torque_of
 from flutter_env.model.motor import saturation_mode, terminal_voltage, voltage_limits
-from flutter_env.model.screw_fork import has_tan_correction, initial_regime
+from flutter_env.model.screw_fork import has_tan_correction, initial_regime, tan_correction_partials
 
 # saturation modes: 0 linear, +1/-1 at the supply limit, +2/-2 at the current limit
 SAT_MODES = (-2, -1, 0, 1, 2)
@@ -140,21 +140,14 @@ class _ModeRHS:
         v, z, d = y[self.iv], y[-1], y[self.id]
         if sys.friction_on:
             fr = self.fr
-            g, dg = stribeck_level_slope(v, fr["Fc"], fr["Fs"], fr["Vs"])
-            a = fr["sigma0"] * self.vs
-            dzd_dz = -a * v / g
-            dzd_dv = 1.0 - a * z * (g - v * dg) / (g * g)
+            dzd_dz, dzd_dv = bristle_rate_partials(z, v, self.vs, fr["sigma0"], fr["Fc"], fr["Fs"], fr["Vs"])
             J[n, n] = dzd_dz
             J[n, self.iv] = dzd_dv
             J[:n, n] += self.B[:, IN_TB] * (fr["sigma0"] + fr["sigma1"] * dzd_dz)
             J[:n, self.iv] += self.B[:, IN_TB] * (fr["sigma1"] * dzd_dv)
         sc = sys.params.screw
         if has_tan_correction(sc) and self.fp != 0:
-            de = d - sys.e * self.fp
-            tt = math.tan(de)
-            sec2 = 1.0 + tt * tt
-            ddf_dd = -sc.kc * sc.Lbc * (sec2 - 1.0) - sc.cc * sc.Lbc * 2.0 * sec2 * tt * v
-            ddf_dv = -sc.cc * sc.Lbc * (sec2 - 1.0)
+            ddf_dd, ddf_dv = tan_correction_partials(d, v, self.fp, sys.e, sc.kc * sc.Lbc, sc.cc * sc.Lbc)
             J[:n, self.id] += self.B[:, IN_DF] * ddf_dd
             J[:n, self.iv] += self.B[:, IN_DF] * ddf_dv
         if self.sat != 0:
