@@ -131,6 +131,23 @@ def saturation_mode(u_cmd: float, speed: float, u_max: float, headroom: float, C
     return 0
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def mode_bound(mode: int, speed: float, u_max: float, headroom: float, Ce: float) -> float:
+    """The voltage bound [V] that saturation ``mode`` clips to (:func:`saturation_mode`; 0 for mode 0).
+
+    ``±u_max`` (modes ±1, the supply) or ``C_e ω ± headroom`` (modes ±2, the current limit).
+    """
+    if mode == 1:
+        return u_max
+    if mode == -1:
+        return -u_max
+    if mode == 2:
+        return Ce * speed + headroom
+    if mode == -2:
+        return Ce * speed - headroom
+    return 0.0
+
+
 def voltage_bounds(p: DCMotorParams, speed: float) -> tuple[float, float]:
     """Admissible terminal voltage interval [V] at rotor speed ``speed`` [rad/s] (:func:`voltage_limits`)."""
     lo, hi = voltage_limits(float(speed), p.u_max, p.current_headroom, p.Ce)

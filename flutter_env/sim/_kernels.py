@@ -62,7 +62,7 @@ from flutter_env.model.friction import (  # noqa: E402
     stribeck_level_slope,
 )
 from flutter_env.model.jit import FASTMATH  # noqa: E402
-from flutter_env.model.motor import saturation_mode  # noqa: E402
+from flutter_env.model.motor import mode_bound, saturation_mode  # noqa: E402
 from flutter_env.model.screw_fork import NO_CHANGE, regime_change, tan_correction  # noqa: E402
 
 #: Inputs of the discretised maps, in the order of the Γ0 columns.
@@ -103,16 +103,8 @@ NEWTON_MAX = 12
 # ----------------------------------------------------------------------------- model pieces (scalars)
 @njit(cache=True, fastmath=_FM)
 def du_value(m: int, umax: float, head: float) -> float:
-    """The ``du`` input of saturation mode ``m``: minus the bound's constant part [V]."""
-    if m == 1:
-        return -umax
-    if m == -1:
-        return umax
-    if m == 2:
-        return -head
-    if m == -2:
-        return head
-    return 0.0
+    """The ``du`` input of saturation mode ``m``: minus the bound's constant part [V] (its value at ω = 0)."""
+    return -mode_bound(m, 0.0, umax, head, 0.0)
 
 
 @njit(cache=True, fastmath=_FM)

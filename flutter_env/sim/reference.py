@@ -26,7 +26,7 @@ from scipy.integrate import solve_ivp
 
 from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, INPUTS, FinActuatorSystem
 from flutter_env.model.friction import bristle_rate_partials, friction_torque_of
-from flutter_env.model.motor import saturation_mode, terminal_voltage, voltage_limits
+from flutter_env.model.motor import mode_bound, saturation_mode, terminal_voltage, voltage_limits
 from flutter_env.model.screw_fork import has_tan_correction, initial_regime, tan_correction_partials
 
 # saturation modes: 0 linear, +1/-1 at the supply limit, +2/-2 at the current limit
@@ -106,13 +106,7 @@ class _ModeRHS:
 
     def bound(self, y: np.ndarray) -> float:
         """The active voltage bound of the saturation mode."""
-        s = self.sat
-        if s == 1:
-            return self.U
-        if s == -1:
-            return -self.U
-        w = y[self.iw0]
-        return self.Ce * w + self.head if s == 2 else self.Ce * w - self.head
+        return mode_bound(self.sat, y[self.iw0], self.U, self.head, self.Ce)
 
     def inputs(self, t: float, y: np.ndarray) -> tuple[np.ndarray, float]:
         sys = self.sys
@@ -186,18 +180,19 @@ class _ModeRHS:
         if s == 0:
             make(lambda t, y: self.u_cmd(y) - voltage_limits(y[w0], U, head, Ce)[1], 1, ("sat", "up"))
             make(lambda t, y: self.u_cmd(y) - voltage_limits(y[w0], U, head, Ce)[0], -1, ("sat", "down"))
-        elif s == 1:
-            make(lambda t, y: self.u_cmd(y) - U, -1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] + head - U, -1, ("sat", 2))
-        elif s == 2:
-            make(lambda t, y: self.u_cmd(y) - (Ce * y[w0] + head), -1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] + head - U, 1, ("sat", 1))
-        elif s == -1:
-            make(lambda t, y: self.u_cmd(y) + U, 1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] - head + U, 1, ("sat", -2))
         else:
-            make(lambda t, y: self.u_cmd(y) - (Ce * y[w0] - head), 1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] - head + U, -1, ("sat", -1))
+            # leave the bound (back to linear), or hand over between the supply (±1) and the
+            # current limit (±2) where the two bounds cross
+            sg = 1 if s > 0 else -1
+
+            def bound(m, y):
+                return mode_bound(m, y[w0], U, head, Ce)
+
+            make(lambda t, y: self.u_cmd(y) - bound(s, y), -sg, ("sat", 0))
+            # the current-limit bound C_e ω ± headroom moves inside the supply bound ±u_max (from the
+            # supply: s = ±1), or out beyond it (from the current limit: s = ±2)
+            make(lambda t, y: bound(2 * sg, y) - bound(sg, y), -sg if abs(s) == 1 else sg,
+                 ("sat", 3 * sg - s))
         make(lambda t, y: abs(y[self.id]) - delta_limit, 1, ("diverged", None))
         return ev
 
