@@ -65,7 +65,8 @@ def action_inputs(action, cmd, cfg: FinFlutterConfig):
     """
     if cfg.action_mode == "voltage":
         return action * cfg.max_voltage, cmd
-    return 0.0 * action, cmd + action * math.radians(cfg.max_offset_deg)
+    no_voltage = np.zeros(np.shape(action)) if np.ndim(action) else 0.0
+    return no_voltage, cmd + action * math.radians(cfg.max_offset_deg)
 
 
 class Indexer:
