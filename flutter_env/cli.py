@@ -9,11 +9,8 @@ their units are documented in docs/cli.md. Bad input prints one line
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -66,6 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="START:STOP:STEP (inclusive) or a comma list [m/s] (default 700:1000:25)")
     _release_args(p)
     p.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    _backend_args(p)
     p.add_argument("--out", metavar="FILE", help="also write the JSON result to FILE")
     g = p.add_argument_group("parameter studies (paper Section 4.2; adds a 'studies' field)")
     g.add_argument("--delta0-list", metavar="D,D,...",
@@ -120,16 +118,47 @@ def build_parser() -> argparse.ArgumentParser:
                         "and friction")
     p.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
 
-    # the evaluation protocol lives in agents/ (it imports SB3 and torch): parse it there
-    p = sub.add_parser("evaluate", add_help=False,
-                       help="benchmark controllers and friction designs (agents/protocol.md); "
-                            "flutter-env evaluate --help for its options")
-    p.add_argument("rest", nargs=argparse.REMAINDER)
+    # commands other packages plug in (``evaluate``: the agents' benchmark protocol, which
+    # imports SB3 and torch) parse their own arguments; listed here by name only
+    for name, ep in sorted(plugin_commands().items()):
+        p = sub.add_parser(name, add_help=False,
+                           help=f"from {ep.value.split(':')[0]}; flutter-env {name} --help for its options")
+        p.add_argument("rest", nargs=argparse.REMAINDER)
+
+    _sensitivity_parser(sub)
 
     p = sub.add_parser("bench", help="performance benchmark of the integrators")
     p.add_argument("--quick", action="store_true", help="smaller problem sizes (smoke run)")
     p.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
     return ap
+
+
+def _backend_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local worker processes (default) or Ray tasks (the ray extra)")
+    p.add_argument("--address", default=None,
+                   help="Ray cluster to join (auto: this machine's); default: start a local one")
+
+
+def _sensitivity_parser(sub) -> None:
+    p = sub.add_parser("sensitivity", help="Sobol' indices of onset, LCO amplitude and friction power over "
+                                           "Table 4's LuGre ranges, e and δ0")
+    _common(p)
+    p.add_argument("--n", type=int, default=64,
+                   help="base samples, a power of 2: n(d+2) releases (default 64)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the Sobol' points and the bootstrap (default 0)")
+    p.add_argument("--speeds", default="600:1100:25",
+                   help="onset speed grid [m/s], START:STOP:STEP or a comma list (default 600:1100:25)")
+    p.add_argument("--reference-speed", type=float, default=850.0,
+                   help="speed of the LCO amplitude and friction power [m/s] (default 850)")
+    p.add_argument("--duration", type=float, default=1.5, help="simulated time per release [s] (default 1.5)")
+    p.add_argument("--window", type=float, default=0.5, help="classified final window [s] (default 0.5)")
+    p.add_argument("--resamples", type=int, default=999, help="bootstrap resamples (default 999)")
+    p.add_argument("--confidence", type=float, default=0.95, help="interval confidence level (default 0.95)")
+    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    _backend_args(p)
+    p.add_argument("--out", metavar="DIR", help="write sensitivity.json, report.md and indices.png")
 
 
 def _band_args(p: argparse.ArgumentParser) -> None:
@@ -156,8 +185,9 @@ def _integrator(name: str) -> str:
 
 def _emit(args, data: dict, lines: list[str]) -> None:
     if args.json:
-        json.dump(data, sys.stdout, indent=2, default=float)
-        sys.stdout.write("\n")
+        from flutter_env.strict_json import dumps
+
+        sys.stdout.write(dumps(data, indent=2) + "\n")
     else:
         print("\n".join(lines))
 
@@ -198,13 +228,19 @@ def _case(args, speed: float):
                        integrator=_integrator(args.integrator), delta_limit_deg=args.delta_limit_deg)
 
 
+def _num(value: float | None, fmt: str, missing: str = "-") -> str:
+    """``value`` formatted, or ``missing`` where it is undefined (JSON null)."""
+    return missing if value is None or not math.isfinite(value) else format(value, fmt)
+
+
 def _summary_lines(r: dict) -> list[str]:
     ae = "" if r["amplitude_over_e"] is None else f"  (A/e = {r['amplitude_over_e']:.3f})"
     div = "" if r["t_diverged_s"] is None else f"  diverged at t = {r['t_diverged_s']:.4f} s"
     return [f"speed {r['speed_m_s']:.2f} m/s, e = {r['freeplay_deg']:g} deg, friction {r['friction']}, "
             f"delta0 = {r['delta0_deg']:g} deg, {r['integrator']} integrator",
             f"class: {r['classification']}{div}",
-            f"amplitude: {r['amplitude_deg']:.5f} deg{ae}, frequency {r['frequency_hz']:.3f} Hz",
+            f"amplitude: {_num(r['amplitude_deg'], '.5f')} deg{ae}, "
+            f"frequency {_num(r['frequency_hz'], '.3f')} Hz",
             f"mean friction power: {r['mean_friction_power_w']:.4f} W, friction energy "
             f"{r['friction_energy_j']:.4f} J",
             f"wall time {r['wall_time_s']:.3f} s ({r['realtime_factor'] or 0:.1f}x real time)"]
@@ -244,44 +280,11 @@ def parse_speeds(text: str) -> np.ndarray:
     return v
 
 
-def _sweep_worker(job):
-    params, case = job
-    from flutter_env.sim.release import run_release
-
-    return run_release(params, case)[0]
-
-
 def onset_speed(points: list[dict]) -> tuple[float | None, float | None]:
-    """(first speed whose class is not converged, last converged speed below it)."""
-    last = None
-    for r in sorted(points, key=lambda r: r["speed_m_s"]):
-        if r["classification"] != "converged":
-            return r["speed_m_s"], last
-        last = r["speed_m_s"]
-    return None, last
+    """(first speed with an LCO or divergence, last speed below it without one)."""
+    from flutter_env.sim.metrics import onset
 
-
-def run_sweep(params, cases, jobs: int = 0, progress: bool = True) -> list[dict]:
-    """Run release cases in parallel worker processes, keeping the input order."""
-    from tqdm import tqdm
-
-    n = jobs if jobs > 0 else (os.cpu_count() or 1)
-    work = [(params, c) for c in cases]
-    bar = tqdm(total=len(work), desc="sweep", unit="run", file=sys.stderr, disable=not progress)
-    out: list[dict] = []
-    try:
-        if n == 1 or len(work) == 1:
-            for w in work:
-                out.append(_sweep_worker(w))
-                bar.update()
-        else:
-            with ProcessPoolExecutor(max_workers=min(n, len(work))) as ex:
-                for r in ex.map(_sweep_worker, work):
-                    out.append(r)
-                    bar.update()
-    finally:
-        bar.close()
-    return out
+    return onset([r["speed_m_s"] for r in points], [r["classification"] for r in points])
 
 
 def cmd_sweep(args) -> int:
@@ -291,7 +294,10 @@ def cmd_sweep(args) -> int:
         raise ParameterError(f"--jobs must be >= 0 (got {args.jobs})")
     studies = _study_specs(args, params)
     cases = [_case(args, float(v)) for v in speeds]
-    points = run_sweep(params, cases, args.jobs)
+    from flutter_env.parallel import run_releases
+
+    points = run_releases([(params, c) for c in cases], jobs=args.jobs, desc="sweep", backend=args.backend,
+                          address=args.address)
     onset, last = onset_speed(points)
     data = {"schema": "flutter_env.sweep/1", "onset_speed_m_s": onset, "last_converged_speed_m_s": last,
             "points": points}
@@ -304,8 +310,9 @@ def cmd_sweep(args) -> int:
     lines = [f"{'speed m/s':>10} {'class':>10} {'A deg':>10} {'A/e':>8} {'f Hz':>8} {'P_f W':>9}"]
     for r in points:
         ae = "-" if r["amplitude_over_e"] is None else f"{r['amplitude_over_e']:.3f}"
-        lines.append(f"{r['speed_m_s']:10.2f} {r['classification']:>10} {r['amplitude_deg']:10.5f} "
-                     f"{ae:>8} {r['frequency_hz']:8.3f} {r['mean_friction_power_w']:9.4f}")
+        lines.append(f"{r['speed_m_s']:10.2f} {r['classification']:>10} "
+                     f"{_num(r['amplitude_deg'], '10.5f'):>10} {ae:>8} {_num(r['frequency_hz'], '8.3f'):>8} "
+                     f"{r['mean_friction_power_w']:9.4f}")
     lines.append(f"onset of oscillation: {onset if onset is not None else 'none in range'} m/s "
                  f"(last converged: {last})")
     for sd in data.get("studies", []):
@@ -556,6 +563,27 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_sensitivity(args) -> int:
+    from flutter_env.analysis.sensitivity import SensitivityStudy, run_sensitivity
+    from flutter_env.analysis.sensitivity_report import write_outputs
+
+    study = SensitivityStudy(n=args.n, seed=args.seed, speeds=tuple(parse_speeds(args.speeds)),
+                             reference_speed=args.reference_speed, duration=args.duration, window=args.window,
+                             n_resamples=args.resamples, confidence_level=args.confidence)
+    data = run_sensitivity(_params(args), study, jobs=args.jobs, backend=args.backend, address=args.address)
+    if args.out:
+        data["files"] = write_outputs(data, Path(args.out))
+    lines = [f"{data['n_runs']} releases; total indices S_Ti (first-order S_i):"]
+    for out, ix in data["indices"].items():
+        lines.append(f"  {out}: " + ", ".join(f"{k} {_num(v['total'], '.3f')} ({_num(v['first'], '.3f')})"
+                                              for k, v in ix.items()))
+    c = data["claims"]
+    lines.append(f"sigma1 dominates the onset: {c['sigma1_dominates']['holds']}; "
+                 f"Fs, Vs weak: {c['Fs_Vs_weak']['holds']}")
+    _emit(args, data, lines)
+    return 0
+
+
 def cmd_bench(args) -> int:
     try:
         from flutter_env.bench import run_bench
@@ -570,15 +598,29 @@ def cmd_bench(args) -> int:
 
 
 COMMANDS = {"config": cmd_config, "simulate": cmd_simulate, "sweep": cmd_sweep, "flutter": cmd_flutter,
-            "stiffness": cmd_stiffness, "bench": cmd_bench, "reproduce": cmd_reproduce}
+            "stiffness": cmd_stiffness, "bench": cmd_bench, "reproduce": cmd_reproduce,
+            "sensitivity": cmd_sensitivity}
+
+
+PLUGIN_GROUP = "flutter_env.commands"  # entry-point group: name -> main(argv) -> exit code
+
+
+def plugin_commands() -> dict:
+    """Subcommands other installed packages declare in the ``flutter_env.commands`` entry-point group.
+
+    ``flutter-env evaluate`` is one: the agents package declares it in pyproject.toml, so
+    the library finds the application without importing it.
+    """
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=PLUGIN_GROUP) if ep.name not in COMMANDS}
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["evaluate"]:
-        from agents.evaluate import main as evaluate_main
-
-        return evaluate_main(argv[1:])
+    plugin = plugin_commands().get(argv[0]) if argv else None
+    if plugin is not None:
+        return plugin.load()(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)

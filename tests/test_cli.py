@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from flutter_env.cli import main, onset_speed, parse_speeds
+from flutter_env.sim.metrics import CLASSES
 
 
 def run_json(capsys, *argv):
@@ -38,7 +39,7 @@ def test_flutter_eig_json(capsys):
 def test_simulate_reference_json_and_files(capsys, tmp_path):
     data = run_json(capsys, "simulate", "--speed", "600", "--duration", "0.3", "--integrator", "reference",
                     "--friction", "none", "--out", str(tmp_path))
-    assert data["classification"] in ("converged", "LCO", "diverged")
+    assert data["classification"] in CLASSES
     assert data["freeplay_deg"] == pytest.approx(0.2) and data["friction"] == "none"
     for key in ("amplitude_deg", "amplitude_over_e", "frequency_hz", "mean_friction_power_w", "wall_time_s"):
         assert key in data
@@ -125,7 +126,27 @@ def test_sweep_parallel_json(capsys, tmp_path):
 
 
 def test_evaluate_is_wired_into_the_cli(capsys):
+    from flutter_env.cli import plugin_commands
+
+    assert "evaluate" in plugin_commands(), ("the flutter_env.commands entry point of pyproject.toml is not "
+                                             "installed: run pip install -e .")
     with pytest.raises(SystemExit) as exc:
         main(["evaluate", "--help"])
     assert exc.value.code == 0
     assert "--baselines" in capsys.readouterr().out
+
+
+def test_the_library_never_imports_agents():
+    """flutter_env finds ``evaluate`` through its entry point, never by importing the application."""
+    import ast
+    from pathlib import Path
+
+    import flutter_env
+
+    offenders = []
+    for f in Path(flutter_env.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            offenders += [f"{f.name}: {n}" for n in names if n == "agents" or n.startswith("agents.")]
+    assert offenders == []
