@@ -87,6 +87,17 @@ TP_SIGMA0, TP_SIGMA1, TP_SIGMA2 = TP_INDEX["sigma0"], TP_INDEX["sigma1"], TP_IND
 TP_FC, TP_FS, TP_VS = TP_INDEX["Fc"], TP_INDEX["Fs"], TP_INDEX["Vs"]
 TP_ENABLED = TP_INDEX["enabled"]
 N_TP = len(TRAJECTORY_PARAMS)
+
+
+def params_vector(freeplay: float, coefficients: dict[str, float], enabled: bool) -> np.ndarray:
+    """One trajectory's ``params`` in the layout of :data:`TRAJECTORY_PARAMS`."""
+    out = np.empty(N_TP)
+    out[TP_FREEPLAY] = freeplay
+    for name in COEFFICIENTS:
+        out[TP_INDEX[name]] = coefficients[name]
+    out[TP_ENABLED] = 1.0 if enabled else 0.0
+    return out
+
 # ---- per-trajectory float state ``floats``: friction input, PID part of u_cmd, time, divergence time
 FS_TB, FS_U, FS_T, FS_TDIV = range(4)
 N_FS = 4
@@ -115,6 +126,25 @@ def bristle_input(z: float, v: float, params, visc_in_A: float) -> float:
         return visc_rest * v
     return friction_torque_of(z, v, params[TP_SIGMA0], params[TP_SIGMA1], visc_rest, params[TP_FC],
                               params[TP_FS], params[TP_VS])
+
+
+@njit(cache=True, fastmath=_FM)
+def friction_torques(z, v, params):
+    """Friction torque ``T_f`` [N·m] (Eq. 13) of each row, 0 where friction is off.
+
+    ``z``, ``v`` (N,) bristle states and fin rates; ``params`` (N, N_TP), or (1, N_TP)
+    shared by all rows. One compiled loop over the scalar form (no array specialisation).
+    """
+    out = np.empty(z.shape[0])
+    shared = params.shape[0] == 1
+    for i in range(z.shape[0]):
+        p = params[0] if shared else params[i]
+        if p[TP_ENABLED] == 0.0:
+            out[i] = 0.0
+        else:
+            out[i] = friction_torque_of(z[i], v[i], p[TP_SIGMA0], p[TP_SIGMA1], p[TP_SIGMA2], p[TP_FC],
+                                        p[TP_FS], p[TP_VS])
+    return out
 
 
 @njit(cache=True, fastmath=_FM)

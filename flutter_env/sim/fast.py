@@ -62,7 +62,7 @@ import scipy.linalg as sla
 
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, FinActuatorSystem
-from flutter_env.model.friction import COEFFICIENTS, friction_torque_of, model_coefficients
+from flutter_env.model.friction import COEFFICIENTS, model_coefficients
 from flutter_env.model.motor import saturation_mode, terminal_voltage
 from flutter_env.model.screw_fork import fork_force_vectors, has_tan_correction, initial_regime
 from flutter_env.sim import _kernels as kr
@@ -342,10 +342,7 @@ def trajectory_params(system: FinActuatorSystem, *, freeplay=None, friction: dic
     so values already mapped may serve as ``base``).
     """
     if base is None:
-        base = np.empty(kr.N_TP)
-        base[kr.TP_FREEPLAY] = system.e
-        base[FRICTION_COLUMNS] = list(system.friction_coefficients.values())
-        base[kr.TP_ENABLED] = 1.0 if system.friction_on else 0.0
+        base = kr.params_vector(system.e, system.friction_coefficients, system.friction_on)
     tp = np.array(base, dtype=float)
     if freeplay is not None:
         e = np.asarray(freeplay, dtype=float)
@@ -522,13 +519,9 @@ def friction_torques(z: np.ndarray, v: np.ndarray, tp: np.ndarray) -> np.ndarray
 
     ``tp`` is one parameter vector or one row per entry of ``z``, ``v``.
     """
-    z = np.ascontiguousarray(z, dtype=float)
-    v = np.ascontiguousarray(v, dtype=float)
-    rows = np.broadcast_to(tp, (*v.shape, kr.N_TP))
-    # every argument an array of one layout: one compiled specialisation serves all callers
-    coeffs = [np.ascontiguousarray(rows[..., col]) for col in FRICTION_COLUMNS]
-    tf = friction_torque_of(z, v, *coeffs)
-    return np.where(rows[..., kr.TP_ENABLED] != 0, tf, 0.0)
+    z = np.ascontiguousarray(z, dtype=float).reshape(-1)
+    v = np.ascontiguousarray(v, dtype=float).reshape(-1)
+    return kr.friction_torques(z, v, np.ascontiguousarray(np.atleast_2d(tp), dtype=float))
 
 
 def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delta0: float = 0.0, *,

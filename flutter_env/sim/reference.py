@@ -25,9 +25,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, INPUTS, FinActuatorSystem
-from flutter_env.model.friction import bristle_rate_partials, friction_torque_of
+from flutter_env.model.friction import bristle_rate_partials
 from flutter_env.model.motor import mode_bound, saturation_mode, terminal_voltage, voltage_limits
 from flutter_env.model.screw_fork import has_tan_correction, initial_regime, tan_correction_partials
+from flutter_env.sim import _kernels as kr
 
 # saturation modes: 0 linear, +1/-1 at the supply limit, +2/-2 at the current limit
 SAT_MODES = (-2, -1, 0, 1, 2)
@@ -75,10 +76,8 @@ def output_signals(system: FinActuatorSystem, states: np.ndarray, cmd: np.ndarra
                             mo.u_max, mo.current_headroom, mo.Ce)
     v = np.ascontiguousarray(states[:, idx["delta_dot"]])
     z = np.ascontiguousarray(states[:, -1])
-    if system.friction_on:  # coefficients as arrays: the compiled form's one array specialisation
-        tf = friction_torque_of(z, v, *(np.full(v.shape, c) for c in system.friction_coefficients.values()))
-    else:
-        tf = np.zeros_like(v)
+    params = kr.params_vector(system.e, system.friction_coefficients, system.friction_on)
+    tf = kr.friction_torques(z, v, params[None, :])
     return {"delta": states[:, idx["delta"]], "delta_dot": v, "current": states[:, idx["i"]],
             "voltage": volt, "friction_torque": tf, "friction_power": tf * v}
 
