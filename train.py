@@ -11,15 +11,27 @@ algorithm, plus env kwargs (reward weights, randomisation), the seed and the bud
 Every run gets its own folder::
 
     config.yaml          resolved config (after --set overrides)    command.txt  command line(s)
-    seed.txt             the seed                                     model.zip    final model
-    vecnormalize.pkl     final VecNormalize statistics                best_model.zip, best_vecnormalize.pkl
-    checkpoints/         periodic checkpoints (atomic), latest.json   monitor/     episode logs (csv)
-    tb/                  TensorBoard logs                             eval/        benchmark results
+    seed.txt             the seed                                     training.json  every segment
+    policy.pt            final policy weights (torch state dict)      vecnormalize.npz  its statistics
+    model.zip            final model, SB3-native                      vecnormalize.pkl  SB3-native
+    best_*               the same four for the best evaluated model   eval_log/    every evaluation,
+    checkpoints/         periodic checkpoints, latest.json                          best.json
+    monitor/             episode logs (csv)                           tb/          TensorBoard logs
+    train.lock           held while a train.py works in the folder   eval/        benchmark results
 
-Checkpoints and models are written to a temporary file and renamed (``os.replace``), so an
-interrupted run never leaves a half-written file; ``--resume`` continues from the latest
-checkpoint with its VecNormalize statistics, replay buffer (off-policy) and timestep
-counter. At the end the trained policy runs the benchmark protocol (``agents/protocol.md``)
+A run folder is data, not code: ``agents.controllers.load_run`` and ``--resume`` read the
+pickle-free files (``agents/runfiles.py``); ``--allow-pickle`` opts in to the pickles of
+older runs. Every file is written to a temporary file and renamed (``os.replace``); a
+checkpoint is taken at a rollout start (so every counted step has been trained on), and
+``latest.json`` is rewritten before old checkpoints are deleted. ``--resume`` continues
+from the newest intact checkpoint (falling back along its history), with its
+VecNormalize statistics, replay buffer (off-policy) and timestep counter; the evaluation
+log, the best score (the best model is replaced only when beaten) and ``training.json``
+carry over. Ctrl-C stops at the next step with a checkpoint (twice: at once); a second
+``train.py`` on the same folder is refused, the lock of a killed one taken over. SB3
+trains in whole rollouts, so the step count actually run is stated before training
+starts (e.g. PPO rounds ``--total-timesteps`` up to a multiple of ``n_steps × n_envs``).
+At the end the trained policy runs the benchmark protocol (``agents/protocol.md``)
 next to the PID-only baselines, unless ``--no-evaluate``.
 """
 
@@ -29,7 +41,6 @@ import argparse
 import ast
 import copy
 import inspect
-import json
 import math
 import os
 import shlex
@@ -41,6 +52,10 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from agents.runfiles import RunFolderError, activation
+from agents.training import make_callbacks, planned_timesteps, save_model_files, warm_up_kernels
+from flutter_env.errors import OutputError, ParameterError
 
 ALGOS = ("ppo", "sac", "td3")
 DEFAULT_CONFIG = "configs/ppo_light_friction.yaml"
@@ -80,6 +95,8 @@ class Args:
     """torch device"""
     verbose: int = 0
     """SB3 verbosity (0, 1, 2)"""
+    allow_pickle: bool = False
+    """resume from pickled checkpoint files (.pkl of older runs): runs code from them, trusted runs only"""
 
 
 def field_docs(cls) -> dict[str, str]:
@@ -138,7 +155,12 @@ def parse_override(item: str) -> tuple[str, Any]:
     if "=" not in item:
         raise SystemExit(f"train.py: error: --set needs KEY=VALUE (got {item!r})")
     k, v = item.split("=", 1)
-    val = yaml.safe_load(v)
+    try:
+        val = yaml.safe_load(v)
+    except (yaml.YAMLError, ValueError, RecursionError):
+        raise SystemExit(
+            f"train.py: error: --set {k.strip()}: {v[:40]!r} is not a valid YAML value"
+        ) from None
     if isinstance(val, str):  # YAML 1.1 reads 1e-4 as a string
         try:
             val = float(val)
@@ -149,7 +171,19 @@ def parse_override(item: str) -> tuple[str, Any]:
 
 def resolve_config(args: Args) -> dict:
     """The run's full config: the YAML file, the algo/env section, command-line overrides."""
-    raw = yaml.safe_load(Path(args.config).read_text())
+    from flutter_env.config import flatten_mapping, read_yaml_file
+
+    raw = read_yaml_file(args.config, "--config file")
+    if not isinstance(raw, dict):
+        raise SystemExit(f"train.py: error: {args.config} must be a mapping (got {type(raw).__name__})")
+    flatten_mapping(raw, f"--config file '{args.config}'")  # refuses recursive anchors and alias bombs
+    try:
+        return _resolve(args, raw)
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise SystemExit(f"train.py: error: {args.config}: bad value ({exc})") from None
+
+
+def _resolve(args: Args, raw: dict) -> dict:
     algo = (args.algo or raw.get("algo", "ppo")).lower()
     env_id = args.env_id or raw.get("env_id", "flutter_env/FinFlutter-LightFriction-v0")
     section = raw.get(env_id)
@@ -306,7 +340,10 @@ def ShapedCost(
 def algo_class(algo: str):
     import stable_baselines3 as sb3
 
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
+    if algo not in classes:
+        raise SystemExit(f"train.py: error: algo must be one of {', '.join(ALGOS)} (got {algo!r})")
+    return classes[algo]
 
 
 def build_hyperparams(cfg: dict, n_actions: int = 1) -> dict:
@@ -328,161 +365,13 @@ def build_hyperparams(cfg: dict, n_actions: int = 1) -> dict:
             hp[k] = float(v)
     pk = hp.get("policy_kwargs")
     if isinstance(pk, dict) and isinstance(pk.get("activation_fn"), str):
-        import torch
-
-        pk["activation_fn"] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}[
-            pk["activation_fn"]
-        ]
+        pk["activation_fn"] = activation(pk["activation_fn"])
     for k in ("buffer_size", "batch_size", "n_steps", "learning_starts", "gradient_steps", "n_epochs"):
         if k in hp:
             hp[k] = int(float(hp[k]))
     if isinstance(hp.get("train_freq"), list):
         hp["train_freq"] = tuple(hp["train_freq"])
     return hp
-
-
-def _save_atomic(path: Path, saver) -> None:
-    """``saver(tmp)`` then rename onto ``path``."""
-    from flutter_env.io import atomic_path
-
-    with atomic_path(path, suffix=path.suffix) as tmp:
-        saver(str(tmp))
-
-
-def save_checkpoint(model, run_dir: Path, cfg: dict, reason: str = "periodic") -> dict:
-    """Model, VecNormalize (and replay buffer) at the current timestep; update latest.json last."""
-    from flutter_env.io import write_json
-
-    ck = run_dir / "checkpoints"
-    ck.mkdir(parents=True, exist_ok=True)
-    n = int(model.num_timesteps)
-    entry = {"timesteps": n, "model": f"ckpt_{n}.zip", "reason": reason, "time": time.time()}
-    _save_atomic(ck / entry["model"], model.save)
-    vn = model.get_vec_normalize_env()
-    if vn is not None:
-        entry["vecnormalize"] = f"vecnormalize_{n}.pkl"
-        _save_atomic(ck / entry["vecnormalize"], vn.save)
-    if (
-        cfg["checkpoint"].get("replay_buffer", True)
-        and hasattr(model, "replay_buffer")
-        and model.replay_buffer is not None
-    ):
-        entry["replay_buffer"] = f"replay_buffer_{n}.pkl"
-        _save_atomic(ck / entry["replay_buffer"], model.save_replay_buffer)
-    latest = ck / "latest.json"
-    hist = json.loads(latest.read_text()).get("history", []) if latest.exists() else []
-    hist = [h for h in hist if h["timesteps"] != n] + [entry]
-    keep = int(cfg["checkpoint"].get("keep", 2))
-    for old in hist[:-keep]:
-        for k in ("model", "vecnormalize", "replay_buffer"):
-            if k in old:
-                (ck / old[k]).unlink(missing_ok=True)
-    hist = hist[-keep:]
-    write_json(latest, {**entry, "history": hist})
-    return entry
-
-
-def make_callbacks(cfg: dict, run_dir: Path, eval_env, n_envs: int, progress: bool, total: int):
-    """Checkpointing, evaluation during training (best model + its VecNormalize), wall-clock cap,
-    progress bar: ``(CallbackList, wall-clock callback or None)``."""
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
-
-    class CheckpointCallback(BaseCallback):
-        """Atomic periodic checkpoint every ``freq_steps`` env steps."""
-
-        def __init__(self, freq_steps: int):
-            super().__init__()
-            self.freq = max(int(freq_steps), 1)
-            self.next_at = None
-
-        def _on_training_start(self) -> None:
-            self.next_at = (self.model.num_timesteps // self.freq + 1) * self.freq
-
-        def _on_step(self) -> bool:
-            if self.model.num_timesteps >= self.next_at:
-                save_checkpoint(self.model, run_dir, cfg)
-                self.next_at = (self.model.num_timesteps // self.freq + 1) * self.freq
-            return True
-
-    class SaveBest(BaseCallback):
-        """On a new best eval reward: best_model.zip and best_vecnormalize.pkl, atomically."""
-
-        def _on_step(self) -> bool:
-            _save_atomic(run_dir / "best_model.zip", self.model.save)
-            vn = self.model.get_vec_normalize_env()
-            if vn is not None:
-                _save_atomic(run_dir / "best_vecnormalize.pkl", vn.save)
-            return True
-
-    class SeededEval(EvalCallback):
-        """EvalCallback on the same seeded scenarios at every evaluation."""
-
-        def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-                self.eval_env.seed(int(cfg["eval"]["seed"]))
-            return super()._on_step()
-
-    class Progress(BaseCallback):
-        """tqdm progress bar over the total budget (continues from the resumed timestep)."""
-
-        def _on_training_start(self) -> None:
-            from tqdm import tqdm
-
-            self.bar = tqdm(
-                total=total,
-                initial=self.model.num_timesteps,
-                unit="step",
-                dynamic_ncols=True,
-                desc=f"{cfg['algo']} {cfg['env_id'].split('/')[-1]}",
-                file=sys.stderr,
-            )
-
-        def _on_step(self) -> bool:
-            self.bar.update(self.model.num_timesteps - self.bar.n)
-            r = self.logger.name_to_value.get("eval/mean_reward")
-            if r is not None:
-                self.bar.set_postfix(eval_reward=f"{r:.3g}", refresh=False)
-            return True
-
-        def _on_training_end(self) -> None:
-            self.bar.close()
-
-    class WallClock(BaseCallback):
-        """Stop training (cleanly: checkpoint, model, evaluation follow) after ``max_s`` seconds."""
-
-        def __init__(self, max_s: float):
-            super().__init__()
-            self.max_s, self.hit = max_s, False
-
-        def _on_training_start(self) -> None:
-            self.t0 = time.perf_counter()
-
-        def _on_step(self) -> bool:
-            self.hit = time.perf_counter() - self.t0 > self.max_s
-            return not self.hit
-
-    cbs = [CheckpointCallback(cfg["checkpoint"]["freq_steps"])]
-    cap = (cfg.get("budget") or {}).get("max_train_minutes")
-    wall_clock = WallClock(60.0 * float(cap)) if cap else None
-    if wall_clock is not None:
-        cbs.append(wall_clock)
-    ev = cfg["eval"]
-    if ev.get("freq_steps", 0) > 0 and eval_env is not None:
-        cbs.append(
-            SeededEval(
-                eval_env,
-                callback_on_new_best=SaveBest(),
-                n_eval_episodes=int(ev["n_episodes"]),
-                eval_freq=max(int(ev["freq_steps"]) // n_envs, 1),
-                log_path=str(run_dir / "eval_log"),
-                best_model_save_path=None,
-                deterministic=True,
-                verbose=0,
-            )
-        )
-    if progress:
-        cbs.append(Progress())
-    return CallbackList(cbs), wall_clock
 
 
 # ----------------------------------------------------------------------------- main
@@ -493,151 +382,254 @@ def default_run_dir(cfg: dict) -> Path:
     return Path("runs") / f"{tag}_s{cfg['seed']}"
 
 
-def train(args: Args, extra_callbacks: list | None = None, argv: list[str] | None = None) -> Path:
-    """Train (or resume) a run; return its folder."""
-    import torch
-    from stable_baselines3.common.utils import set_random_seed
+def _resume_config(args: Args, run_dir: Path) -> dict:
+    """The config of the run in ``run_dir`` (its config.yaml, safe YAML) with budget-like overrides."""
+    from agents.runfiles import run_config
+
+    try:
+        cfg = run_config(run_dir)
+    except ValueError as exc:
+        raise SystemExit(f"train.py: error: {run_dir} holds no run to resume ({exc})") from None
+    if args.total_timesteps is not None:
+        cfg["n_timesteps"] = int(args.total_timesteps)
+    for item in args.set:  # only budget-like overrides make sense here, but allow any
+        k, v = parse_override(item)
+        set_dotted(cfg, k, v)
+    if args.eval_protocol is not None:
+        cfg["evaluation"]["protocol"] = args.eval_protocol
+    return cfg
+
+
+def _custom_objects(cfg: dict) -> dict:
+    """Load-time replacements rebuilt from the config: schedules and action noise (not picklable
+    across versions, and a run folder is data, not code)."""
+    hp = build_hyperparams(cfg)
+    return {k: hp[k] for k in ("learning_rate", "clip_range", "action_noise") if k in hp}
+
+
+def _load_checkpoint(cls, cfg: dict, entry: dict, ck: Path, venv, args: Args):
+    """``(model, venv)`` from one checkpoint entry; RunFolderError when a file is damaged."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from flutter_env.io import write_json, write_text
+    from agents.runfiles import (
+        apply_vecnormalize_stats,
+        load_replay_buffer,
+        load_sb3_zip,
+        member,
+        read_vecnormalize_stats,
+    )
 
-    torch.set_num_threads(max(int(args.torch_threads), 1))
-    cmdline = "python train.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    if "vecnormalize" in entry:
+        path = member(ck, entry["vecnormalize"])
+        if path.suffix == ".pkl":  # runs of older versions
+            if not args.allow_pickle:
+                raise RunFolderError(f"{path} is a pickle; resume with --allow-pickle if you trust this run")
+            venv = VecNormalize.load(str(path), venv)
+        else:
+            norm = cfg["normalize"] or {}
+            venv = VecNormalize(venv, gamma=float(cfg["hyperparams"].get("gamma", 0.99)), **norm)
+            apply_vecnormalize_stats(venv, read_vecnormalize_stats(path))
+        venv.training = True
+    model = load_sb3_zip(
+        member(ck, entry["model"]),
+        cfg,
+        env=venv,
+        device=args.device,
+        allow_pickle=args.allow_pickle,
+        custom_objects=_custom_objects(cfg),
+        tensorboard_log=str(ck.parent / "tb"),
+    )
+    if "replay_buffer" in entry and getattr(model, "replay_buffer", None) is not None:
+        path = member(ck, entry["replay_buffer"])
+        if path.suffix == ".pkl":
+            if not args.allow_pickle:
+                raise RunFolderError(f"{path} is a pickle; resume with --allow-pickle if you trust this run")
+            model.load_replay_buffer(str(path))
+        elif path.is_file():
+            load_replay_buffer(model.replay_buffer, path)
+    return model, venv
+
+
+def resume_model(cls, cfg: dict, run_dir: Path, venv, args: Args):
+    """The newest intact checkpoint of the run (falling back along the history): ``(model, venv)``."""
+    from agents.runstate import checkpoint_candidates
+
+    ck = run_dir / "checkpoints"
+    failures = []
+    for entry in checkpoint_candidates(ck):
+        try:
+            model, venv_out = _load_checkpoint(cls, cfg, entry, ck, venv, args)
+        except Exception as exc:  # noqa: BLE001 — damaged: RunFolderError, or a corrupt pickle (opt-in)
+            print(
+                f"train.py: checkpoint at {entry['timesteps']} steps is damaged ({exc}); trying an older one",
+                file=sys.stderr,
+            )
+            failures.append(f"{entry['timesteps']}: {exc}")
+            continue
+        print(f"resuming {run_dir} from {entry['timesteps']} steps", file=sys.stderr)
+        return model, venv_out
+    raise SystemExit(
+        f"train.py: error: no intact checkpoint in {ck} to resume from"
+        + (f" ({'; '.join(failures)})" if failures else "")
+    )
+
+
+def _new_model(cls, cfg: dict, venv, args: Args, run_dir: Path):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    norm = cfg["normalize"] or {}
+    if norm:
+        venv = VecNormalize(venv, gamma=float(cfg["hyperparams"].get("gamma", 0.99)), **norm)
+    try:
+        return cls(
+            cfg["policy"],
+            venv,
+            seed=int(cfg["seed"]),
+            device=args.device,
+            verbose=args.verbose,
+            tensorboard_log=str(run_dir / "tb"),
+            **build_hyperparams(cfg),
+        )
+    except TypeError as exc:
+        raise SystemExit(f"train.py: error: bad hyperparameters for {cfg['algo']}: {exc}") from None
+
+
+def train(args: Args, extra_callbacks: list | None = None, argv: list[str] | None = None) -> Path:
+    """Train (or resume) a run; return its folder. One process per run folder (a lock)."""
+    from agents.runstate import RunLock, RunLockedError
+
     if args.resume:
         if not args.run_dir:
             raise SystemExit("train.py: error: --resume needs --run-dir")
         run_dir = Path(args.run_dir)
-        if not (run_dir / "config.yaml").exists():
-            raise SystemExit(f"train.py: error: {run_dir} holds no run to resume (no config.yaml)")
-        cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
-        latest_path = run_dir / "checkpoints" / "latest.json"
-        if not latest_path.exists():
-            raise SystemExit(f"train.py: error: no checkpoint in {run_dir / 'checkpoints'} to resume from")
-        latest = json.loads(latest_path.read_text())
-        if args.total_timesteps is not None:
-            cfg["n_timesteps"] = int(args.total_timesteps)
-        for item in args.set:  # only budget-like overrides make sense here, but allow any
-            k, v = parse_override(item)
-            set_dotted(cfg, k, v)
-        if args.eval_protocol is not None:
-            cfg["evaluation"]["protocol"] = args.eval_protocol
+        cfg = None
     else:
         cfg = resolve_config(args)
         run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(cfg)
-        if (run_dir / "checkpoints" / "latest.json").exists():
-            raise SystemExit(
-                f"train.py: error: {run_dir} already holds a run; use --resume or another --run-dir"
-            )
-        latest = None
-    run_dir.mkdir(parents=True, exist_ok=True)
+    if args.resume and not (run_dir / "config.yaml").is_file():
+        raise SystemExit(f"train.py: error: {run_dir} holds no run to resume (no config.yaml)")
+    try:
+        with RunLock(run_dir):
+            return _train_locked(args, cfg, run_dir, extra_callbacks, argv)
+    except RunLockedError as exc:
+        raise SystemExit(f"train.py: error: {exc}") from None
+    except OutputError as exc:
+        raise SystemExit(f"train.py: error: {exc}") from None
+    except OSError as exc:  # the run folder itself: a file, read-only, disk full, ...
+        raise SystemExit(f"train.py: error: cannot use {run_dir} as run folder: {exc.strerror}") from None
+
+
+def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, argv) -> Path:
+    import signal
+
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.runstate import TrainingHistory, checkpoint_candidates, save_checkpoint
+    from flutter_env.io import remove_orphans, write_text
+
+    for folder in (run_dir, run_dir / "checkpoints", run_dir / "eval_log"):
+        for p in remove_orphans(folder) if folder.is_dir() else ():
+            print(f"train.py: removed {p.name}, left by an interrupted write", file=sys.stderr)
+    torch.set_num_threads(max(int(args.torch_threads), 1))
+    cmdline = "python train.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    resume = cfg is None
+    if resume:
+        cfg = _resume_config(args, run_dir)
+        if not checkpoint_candidates(run_dir / "checkpoints"):
+            raise SystemExit(f"train.py: error: no checkpoint in {run_dir / 'checkpoints'} to resume from")
+    elif checkpoint_candidates(run_dir / "checkpoints"):
+        raise SystemExit(f"train.py: error: {run_dir} already holds a run; use --resume or another --run-dir")
     write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     with open(run_dir / "command.txt", "a") as f:
         f.write(cmdline + "\n")
     write_text(run_dir / "seed.txt", f"{cfg['seed']}\n")
     seed, n_envs, total = int(cfg["seed"]), int(cfg["n_envs"]), int(cfg["n_timesteps"])
+    warm_up_kernels(cfg)
     set_random_seed(seed)
     cls = algo_class(cfg["algo"])
-    n_resume = 0 if latest is None else len(list((run_dir / "monitor").glob("train*.monitor.csv")))
-    venv = make_env(
-        cfg, n_envs, seed + 1000 * n_resume, run_dir, "train" if not n_resume else f"train_resume{n_resume}"
+    n_resume = len(list((run_dir / "monitor").glob("train*.monitor.csv"))) if resume else 0
+    tag = f"_resume{n_resume}" if n_resume else ""
+    venv = shaped(make_env(cfg, n_envs, seed + 1000 * n_resume, run_dir, f"train{tag}"), cfg)
+    eval_env = shaped(
+        make_env(
+            cfg,
+            max(min(int(cfg["eval"]["n_episodes"]), 64), 1),
+            int(cfg["eval"]["seed"]),
+            run_dir,
+            f"eval{tag}",
+        ),
+        cfg,
+    )
+    model = (
+        resume_model(cls, cfg, run_dir, venv, args)[0]
+        if resume
+        else _new_model(cls, cfg, venv, args, run_dir)
     )
     norm = cfg["normalize"] or {}
-    eval_env = make_env(
-        cfg,
-        max(min(int(cfg["eval"]["n_episodes"]), 64), 1),
-        int(cfg["eval"]["seed"]),
-        run_dir,
-        "eval" if not n_resume else f"eval_resume{n_resume}",
-    )
-    ck = run_dir / "checkpoints"
-    venv = shaped(venv, cfg)
-    eval_env = shaped(eval_env, cfg)
-    if latest is None:
-        if norm:
-            venv = VecNormalize(venv, gamma=float(cfg["hyperparams"].get("gamma", 0.99)), **norm)
-        try:
-            model = cls(
-                cfg["policy"],
-                venv,
-                seed=seed,
-                device=args.device,
-                verbose=args.verbose,
-                tensorboard_log=str(run_dir / "tb"),
-                **build_hyperparams(cfg),
-            )
-        except TypeError as exc:
-            raise SystemExit(f"train.py: error: bad hyperparameters for {cfg['algo']}: {exc}") from None
-    else:
-        if "vecnormalize" in latest:
-            venv = VecNormalize.load(str(ck / latest["vecnormalize"]), venv)
-            venv.training = True
-        model = cls.load(
-            str(ck / latest["model"]),
-            env=venv,
-            device=args.device,
-            tensorboard_log=str(run_dir / "tb"),
-            **_custom_objects(cfg),
-        )
-        if "replay_buffer" in latest and (ck / latest["replay_buffer"]).exists():
-            model.load_replay_buffer(str(ck / latest["replay_buffer"]))
-        print(f"resuming {run_dir} from {latest['timesteps']} steps", file=sys.stderr)
     if norm:
         eval_env = VecNormalize(
             eval_env, training=False, norm_obs=norm.get("norm_obs", True), norm_reward=False
         )
-    callbacks, wall_clock = make_callbacks(cfg, run_dir, eval_env, n_envs, args.progress_bar, total)
+    start = int(model.num_timesteps)
+    planned, why = planned_timesteps(cfg, start, total)
+    print(f"train.py: {cfg['algo']} from {start} to {why}", file=sys.stderr)
+    history = TrainingHistory(run_dir / "training.json")
+    history.start(cmdline, start, planned)
+    callbacks, run_cb = make_callbacks(cfg, run_dir, eval_env, n_envs, args.progress_bar, planned, history)
     if extra_callbacks:
         from stable_baselines3.common.callbacks import CallbackList
 
         callbacks = CallbackList([callbacks, *extra_callbacks])
-    remaining = total - int(model.num_timesteps)
+
+    def on_sigint(signum, frame):  # first Ctrl-C: stop at the next step, cleanly; second: now
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        run_cb.stop_reason = "interrupted"
+        print("\ntrain.py: stopping after this step (Ctrl-C again to abort at once)", file=sys.stderr)
+
+    old_handler = signal.signal(signal.SIGINT, on_sigint)
     t0 = time.perf_counter()
-    interrupted = False
-    if remaining > 0:
-        try:
+    try:
+        if total > start:
             model.learn(
-                remaining,
+                total - start,
                 callback=callbacks,
-                reset_num_timesteps=latest is None,
+                reset_num_timesteps=not resume,
                 tb_log_name=cfg["algo"],
                 progress_bar=False,
             )
-        except KeyboardInterrupt:
-            interrupted = True
+    except KeyboardInterrupt:
+        run_cb.stop_reason = "interrupted"
+    finally:
+        signal.signal(signal.SIGINT, old_handler)
+    if run_cb.stop_reason is not None:  # the partial rollout was not trained on: do not count it
+        model.num_timesteps = run_cb.trained
     wall = time.perf_counter() - t0
-    time_capped = bool(wall_clock is not None and wall_clock.hit)
+    reason = run_cb.stop_reason or "final"
+    ckc = cfg["checkpoint"]
     save_checkpoint(
-        model,
-        run_dir,
-        cfg,
-        reason="interrupted" if interrupted else ("time_limit" if time_capped else "final"),
+        model, run_dir / "checkpoints", ckc.get("keep", 2), ckc.get("replay_buffer", True), reason
     )
-    if interrupted:
+    stopped_by = {
+        "time_limit": "wall-clock cap (budget.max_train_minutes)",
+        "interrupted": "interrupted",
+        "final": "step budget",
+    }[reason]
+    status = {"final": "completed"}.get(reason, reason)
+    history.write(int(model.num_timesteps), status, stopped_by)
+    if reason == "interrupted":
         print(
             f"interrupted at {model.num_timesteps} steps; checkpoint written. Continue with:\n"
             f"  python train.py --run-dir {run_dir} --resume",
             file=sys.stderr,
         )
         raise KeyboardInterrupt
-    _save_atomic(run_dir / "model.zip", model.save)
-    vn = model.get_vec_normalize_env()
-    if vn is not None:
-        _save_atomic(run_dir / "vecnormalize.pkl", vn.save)
-    info_path = run_dir / "training.json"
-    prev = json.loads(info_path.read_text()) if info_path.exists() else {"segments": []}
-    start = total - max(remaining, 0)
-    prev["segments"].append(
-        {
-            "command": cmdline,
-            "start_timesteps": start,
-            "end_timesteps": int(model.num_timesteps),
-            "wall_s": round(wall, 1),
-            "steps_per_s": round((model.num_timesteps - start) / wall, 1) if wall > 0 else None,
-            "stopped_by": "wall-clock cap (budget.max_train_minutes)" if time_capped else "step budget",
-        }
-    )
-    prev["num_timesteps"] = int(model.num_timesteps)
-    write_json(info_path, prev)
+    if cfg["eval"].get("freq_steps", 0) > 0:
+        if getattr(run_cb, "model", None) is None:  # nothing trained in this segment (budget reached)
+            run_cb.init_callback(model)
+        run_cb.evaluate()  # the final policy competes for the best model too
+    save_model_files(model, run_dir)
     venv.close()
     print(
         f"trained {cfg['algo']} to {model.num_timesteps} steps in {wall:.0f} s -> {run_dir}", file=sys.stderr
@@ -645,13 +637,6 @@ def train(args: Args, extra_callbacks: list | None = None, argv: list[str] | Non
     if args.evaluate:
         run_evaluation(run_dir, cfg, progress=args.progress_bar)
     return run_dir
-
-
-def _custom_objects(cfg: dict) -> dict:
-    """Load-time replacements: schedules are not picklable across versions; rebuild them from the config."""
-    hp = build_hyperparams(cfg)
-    obj = {k: hp[k] for k in ("learning_rate", "clip_range") if k in hp}
-    return {"custom_objects": obj} if obj else {}
 
 
 def run_evaluation(run_dir: Path, cfg: dict, progress: bool = True) -> dict:
@@ -695,6 +680,14 @@ def main(argv: list[str] | None = None, extra_callbacks: list | None = None) -> 
         train(args, extra_callbacks=extra_callbacks, argv=argv)
     except KeyboardInterrupt:
         return 130
+    except ParameterError as exc:  # bad config, run folder or output path: one line, exit 2
+        print(f"train.py: error: {exc}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:
+        if isinstance(exc.code, str):
+            print(exc.code, file=sys.stderr)
+            return 2
+        raise
     return 0
 
 

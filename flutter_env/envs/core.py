@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flutter_env.envs.config import FinFlutterConfig
+from flutter_env.envs.rewards import reference_angle
 from flutter_env.envs.scenario import Scenario
 from flutter_env.model.assembly import FinActuatorSystem
 
@@ -39,7 +40,7 @@ class ScenarioArrays:
     def put(self, i: int, sc: Scenario, cfg: FinFlutterConfig) -> None:
         """Row ``i`` from a scenario (its friction goes to the stepper's parameters, not here)."""
         self.speed[i], self.freeplay[i], self.noise[i] = sc.speed, sc.freeplay, sc.noise
-        self.ref_angle[i] = sc.freeplay if sc.freeplay > 0 else math.radians(cfg.reward.reference_angle_deg)
+        self.ref_angle[i] = reference_angle(sc.freeplay, cfg.reward)
         self.guidance[i] = sc.guidance != "hold"
         self.command[i] = sc.command
 
