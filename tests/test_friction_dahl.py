@@ -200,7 +200,7 @@ def test_dahl_in_a_study_matches_run_release():
     common = {"delta0_deg": 1.0, "freeplay_deg": 0.2, "friction": True}
     dahl = Variant("dahl", sets=(("friction.model", "dahl"),), **common)
     lugre = Variant("lugre", **common)
-    speed = 760.0  # Dahl (no bristle damping σ1) keeps a freeplay LCO here, LuGre damps it out
+    speed = 700.0  # Dahl (no bristle damping σ1) keeps a freeplay LCO here, LuGre damps it out
     lines = run_study(base, [dahl, lugre], [speed], duration=1.0, progress=False)
     ref, _ = run_release(dahl.params(base), ReleaseCase(speed=speed, duration=1.0, delta0_deg=1.0,
                                                         integrator="fast"))
@@ -208,5 +208,6 @@ def test_dahl_in_a_study_matches_run_release():
     assert lines[0]["classification"][0] == ref["classification"]
     assert lines[0]["amplitude_deg"][0] == pytest.approx(ref["amplitude_deg"], rel=1e-9, abs=1e-12)
     assert lines[0]["frequency_hz"][0] == pytest.approx(ref["frequency_hz"], rel=1e-9, abs=1e-12)
-    # (classification labels are left to sim.metrics: compare amplitudes, 0.12 deg against 0.003 deg)
-    assert lines[0]["amplitude_deg"][0] > 10 * lines[1]["amplitude_deg"][0]
+    # (classification labels are left to sim.metrics: compare amplitudes, measured 1.25 deg against
+    # 3e-6 deg with the stand-in fin v2)
+    assert lines[0]["amplitude_deg"][0] > 0.1 > 100 * lines[1]["amplitude_deg"][0]
