@@ -135,8 +135,8 @@ class FinFlutterVectorEnv(VectorEnv):
             self._scenarios[i] = sc
             self._arr.put(int(i), sc, self.cfg)
         a = self._arr
-        bs.TP[idx] = [trajectory_params(self.system, freeplay=self._scenarios[i].freeplay,
-                                        friction=self._scenarios[i].friction) for i in idx]
+        bs.load_params(idx, [trajectory_params(self.system, freeplay=self._scenarios[i].freeplay,
+                                               friction=self._scenarios[i].friction) for i in idx])
         bs.reset(idx, speeds=a.speed[idx], delta0=np.array([self._scenarios[i].delta0 for i in idx]))
         X = bs.states[idx]
         self._k[idx] = 0
@@ -247,7 +247,8 @@ class FinFlutterVectorEnv(VectorEnv):
         self._push(rows, Xc, a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)])
         info = {f"reward_{k}": terms[k] for k in REWARD_KEYS}
         info.update(friction_power_w=p_f, friction_energy_j=self._energy.copy(),
-                    fin_angle_deg=np.degrees(Xc[:, self._ix.d]), n_clipped_actions=self._n_clipped.copy())
+                    fin_angle_deg=np.degrees(Xc[:, self._ix.d]), n_clipped_actions=self._n_clipped.copy(),
+                    substep_s=bs.effective_substep)
         done = terminated | truncated
         if done.any():
             reasons = np.full(N, "", dtype=object)

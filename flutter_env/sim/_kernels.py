@@ -79,19 +79,23 @@ N_IP = 7
 CP_H, CP_KC_L, CP_UMAX, CP_HEAD, CP_CE, CP_DCMD, CP_DUAUG, CP_VISC_IN_A, CP_DELTA_LIMIT, CP_CC_L = range(10)
 N_CP = 10
 # ---- per-trajectory parameters ``params``: the one name -> index map of what a trajectory carries:
-#: freeplay half-width e [rad], the friction law's bristle-model coefficients, friction switch (1/0).
-TRAJECTORY_PARAMS = ("freeplay", *COEFFICIENTS, "enabled")
+#: freeplay half-width e [rad], the friction law's bristle-model coefficients, friction switch (1/0),
+#: substep refinement level ``k_ref`` (stored as a float: every substep ``h`` is taken as ``2^k_ref``
+#: pieces ``h/2^k_ref``, the matrices of level ``k_ref``; chosen by
+#: :func:`flutter_env.sim.fast.refinement_level` from the trajectory's friction coefficients).
+TRAJECTORY_PARAMS = ("freeplay", *COEFFICIENTS, "enabled", "refinement")
 TP_INDEX = {name: k for k, name in enumerate(TRAJECTORY_PARAMS)}
 TP_FREEPLAY = TP_INDEX["freeplay"]
 TP_SIGMA0, TP_SIGMA1, TP_SIGMA2 = TP_INDEX["sigma0"], TP_INDEX["sigma1"], TP_INDEX["sigma2"]
 TP_FC, TP_FS, TP_VS = TP_INDEX["Fc"], TP_INDEX["Fs"], TP_INDEX["Vs"]
 TP_ENABLED = TP_INDEX["enabled"]
+TP_REF = TP_INDEX["refinement"]
 N_TP = len(TRAJECTORY_PARAMS)
 
 
 def params_vector(freeplay: float, coefficients: dict[str, float], enabled: bool) -> np.ndarray:
-    """One trajectory's ``params`` in the layout of :data:`TRAJECTORY_PARAMS`."""
-    out = np.empty(N_TP)
+    """One trajectory's ``params`` in the layout of :data:`TRAJECTORY_PARAMS` (refinement 0)."""
+    out = np.zeros(N_TP)
     out[TP_FREEPLAY] = freeplay
     for name in COEFFICIENTS:
         out[TP_INDEX[name]] = coefficients[name]
@@ -100,7 +104,9 @@ def params_vector(freeplay: float, coefficients: dict[str, float], enabled: bool
 
 # ---- per-trajectory float state ``floats``: friction input, PID part of u_cmd, time, divergence time
 FS_TB, FS_U, FS_T, FS_TDIV = range(4)
-N_FS = 4
+#: Work done by the friction sheet since reset [J] (:func:`friction_work`), recorded as column n+1.
+FS_EW = 4
+N_FS = 5
 # ---- per-trajectory int state ``ints``
 IS_R, IS_M, IS_DIV, IS_NFP, IS_NSAT, IS_NSTEP, IS_RCNT, IS_RROW = range(8)
 N_IS = 8
@@ -244,6 +250,38 @@ def bristle_moments_dv(z: float, v0: float, v1: float, h: float, s0: float, s1: 
     zdp = 1.0 - s0 * ((sg1 * zh + a1 * zhp) / g1 - a1 * zh * g1p / (g1 * g1))
     return (zh, s0 * zh + s1 * zd + visc_rest * v1, 4.0 * m0 - 6.0 * m1, 12.0 * m1 - 6.0 * m0,
             zhp, s0 * zhp + s1 * zdp + visc_rest, 4.0 * m0p - 6.0 * m1p, 12.0 * m1p - 6.0 * m0p)
+
+
+@njit(cache=True, fastmath=_FM)
+def friction_work(c0: float, c1: float, vm: float, v0: float, v1: float, dd: float, h: float,
+                  visc_rest: float, visc_in_A: float) -> float:
+    """Work [J] of the LuGre torque on the fin over a piece ``h`` of the integrated motion.
+
+    (``d2 = visc_rest``, ``σ_A = visc_in_A`` below.)
+
+    ``c0 + c1 u`` (``u = s/h``) is the friction input of the piece, ``σ0 z + σ1 ż + d2 v`` with
+    the exact mean and first moment of the bristle solution (:func:`bristle_moments`,
+    evaluated for the end velocity ``vm``; its ``d2 v`` part is ``d2 v0 + d2 (vm - v0) u``
+    exactly), ``d2 = σ2 - σ_A`` and ``σ_A δ̇`` the viscous part inside ``A``. The torque
+    ``T_f = σ0 z + σ1 ż + σ2 v`` is taken as the bristle part ``b0 + b1 u`` (``b0 = c0 - d2 v0``,
+    ``b1 = c1 - d2 (vm - v0)``) plus ``(d2 + σ_A) v``, so that the two large ``σ1 v`` terms
+    (in ``A`` and in the input) cancel exactly instead of through two representations of
+    ``v``. ``δ̇`` is the quadratic through the end velocities ``v0, v1`` with the piece's exact
+    displacement ``dd = ∫δ̇ ds``: ``δ̇ = v0 + (v1 - v0) u + 6 β u (1 - u)``,
+    ``β = dd/h - (v0 + v1)/2``; then::
+
+        W = h [b0 ((v0 + v1)/2 + β) + b1 (v0/6 + v1/3 + β/2)]
+            + (d2 + σ_A) h [(v0² + v0 v1 + v1²)/3 + β (v0 + v1) + 6 β²/5]
+
+    Summed over the pieces this is ``∫ T_f δ̇ dt``, free of the sampling of ``T_f`` at the
+    step ends (where Eq. 13's ``σ1 ż`` of a fast-relaxing bristle is stiff); 0 without friction.
+    """
+    b0 = c0 - visc_rest * v0
+    b1 = c1 - visc_rest * (vm - v0)
+    b = dd / h - 0.5 * (v0 + v1)
+    bristle = b0 * (0.5 * (v0 + v1) + b) + b1 * (v0 / 6.0 + v1 / 3.0 + 0.5 * b)
+    visc = (v0 * v0 + v0 * v1 + v1 * v1) / 3.0 + b * (v0 + v1) + 1.2 * b * b
+    return h * (bristle + (visc_rest + visc_in_A) * visc)
 
 
 @njit(cache=True, fastmath=_FM)
@@ -457,8 +495,9 @@ def advance(MAT, rows, x, floats, ints, params, cmd: float, uaug: float, text: f
     product with ``[Φ|Γ0]`` (the predictor), the ``tan δ_e`` correction, the implicit
     friction solve and the ``Γ0/Γ1`` corrector. A mode change sends the step through
     :func:`located_advance`, the friction input then taken from the predictor. The loop
-    runs over pieces ``h/2^k`` (``k = 0``: whole substeps; the finer levels' matrices
-    allow refining a substep). Stops at divergence.
+    runs over pieces ``h/2^k``: ``k = k_ref = params[TP_REF]``, 0 (whole substeps) unless the
+    trajectory's LuGre values ask for a finer step (:func:`flutter_env.sim.fast.refinement_level`);
+    recording, control inputs and step counts stay per substep ``h``. Stops at divergence.
     """
     n, no, idl, iv, iw0 = sizes[IP_N], sizes[IP_NO], sizes[IP_ID], sizes[IP_IV], sizes[IP_IW0]
     tan_on = sizes[IP_TAN] != 0
@@ -481,8 +520,9 @@ def advance(MAT, rows, x, floats, ints, params, cmd: float, uaug: float, text: f
         if ints[IS_DIV] != 0:
             break
         if left == 0:
-            k = 0
-            left = 1
+            # a new substep: 2^k_ref pieces of level k_ref (automatic refinement, TP_REF)
+            k = min(int(params[TP_REF]), sizes[IP_K])
+            left = 1 << k
         hk = h / (1 << k)
         r = ints[IS_R]
         z = x[n]
@@ -526,6 +566,9 @@ def advance(MAT, rows, x, floats, ints, params, cmd: float, uaug: float, text: f
         m1 = m
         c1 = 0.0
         ddf = 0.0
+        wc0 = 0.0  # the friction input c0 + c1 s/h applied over this piece, for end velocity wvm (FS_EW)
+        wc1 = 0.0
+        wvm = v0
         if not slow:
             ddf = tan_correction(xs[idl], xs[iv], r, e, kc_L, cc_L, tan_on) - df0
             jT, jF = n + 6, n + 7
@@ -537,6 +580,7 @@ def advance(MAT, rows, x, floats, ints, params, cmd: float, uaug: float, text: f
                 xn[i] = xs[i] + MAT[c, q, k, n + 3, i] * dt0 + MAT[c, q, k, jT, i] * c1 + \
                     MAT[c, q, k, jF, i] * ddf
             T0 = c0
+            wc0, wc1, wvm = c0, c1, v1
             rn = regime_change(xn[n], r, e) if freeplay else NO_CHANGE
             slow = rn != NO_CHANGE or saturation_mode(xn[n + 1] + uext, xn[iw0], umax, head, ce) != m
             if slow:
@@ -552,6 +596,8 @@ def advance(MAT, rows, x, floats, ints, params, cmd: float, uaug: float, text: f
             r1, m1, nfp, nsat = located_advance(MAT, rows, x, r, m, ext, w0, dw, e, sizes, consts, xn, xi, k)
             v1 = xn[iv]
             z1, tb, _, _ = friction_moments(z, v0, v1, hk, s0, s1, visc_rest, fc, fsl, vs, en)
+            wc0, wc1, wvm = w0[0], dw[0], xs[iv]
+        floats[FS_EW] += friction_work(wc0, wc1, wvm, v0, v1, xn[idl] - d0, hk, visc_rest, visc_in_A)
         for i in range(n):
             x[i] = xn[i]
         x[n] = z1
@@ -583,6 +629,8 @@ def advance(MAT, rows, x, floats, ints, params, cmd: float, uaug: float, text: f
                 if row < rec.shape[0]:
                     for i in range(n + 1):
                         rec[row, i] = x[i]
+                    if rec.shape[1] > n + 1:
+                        rec[row, n + 1] = floats[FS_EW]
                     ints[IS_RROW] = row + 1
 
 
@@ -594,14 +642,17 @@ def run_single(MAT, rows, x, floats, ints, params, cmd, uaug, text, n_sub: int, 
 
     ``cmd[j]``, ``uaug[j]``, ``text[j]`` are held over control step ``j`` (the last one
     may be partial). Every ``record_every`` substeps the full state is written to the
-    next row of ``rec`` (row 0 is the initial state); returns the number of rows
+    next row of ``rec`` (row 0 is the initial state), and the friction work ``floats[FS_EW]``
+    [J] in column ``n+1`` when ``rec`` has one; returns the number of rows
     written. Stops at divergence.
     """
     scr = np.empty((6, max(sizes[IP_N] + NXI, sizes[IP_NO])))
     ints[IS_RCNT] = 0
     ints[IS_RROW] = 0
     if rec.shape[0] > 0:
-        rec[0, :] = x
+        rec[0, :x.size] = x
+        if rec.shape[1] > x.size:
+            rec[0, x.size] = floats[FS_EW]  # the friction work column (see advance)
         ints[IS_RROW] = 1
     done = 0
     j = 0

@@ -40,6 +40,7 @@ from flutter_env.sim.fast import (
     init_bookkeeping,
     kernel_constants,
     n_out,
+    set_refinement,
     substeps_per_control,
     trajectory_params,
 )
@@ -128,6 +129,17 @@ class BatchStepper:
         if friction:
             fr = {k: (v if k == "model" else _per_traj(v, m, k)) for k, v in friction.items()}
         self.TP[idx] = trajectory_params(self.system, freeplay=fp, friction=fr, base=self.TP[idx])
+        # automatic substep refinement from each trajectory's friction coefficients (fast.refinement_level)
+        self.TP[idx] = set_refinement(self.TP[idx], self.system, self.substep, int(self.ip[kr.IP_K]))
+
+    def load_params(self, index, params: np.ndarray) -> None:
+        """Set the parameter vectors of trajectories ``index`` (rows of :func:`fast.trajectory_params`).
+
+        One row per index (``(m, N_TP)``); their substep refinement is set here as in :meth:`set_params`.
+        """
+        idx = np.atleast_1d(np.asarray(index))
+        rows = np.asarray(params, dtype=float).reshape(idx.size, kr.N_TP)
+        self.TP[idx] = set_refinement(rows.copy(), self.system, self.substep, int(self.ip[kr.IP_K]))
 
     def reset(self, index=None, *, speeds=None, delta0=0.0, x0: np.ndarray | None = None,
               cmd=0.0, u_aug=0.0) -> None:
@@ -228,6 +240,16 @@ class BatchStepper:
     def t_diverged(self) -> np.ndarray:
         """Divergence times [s] (NaN where not diverged)."""
         return self.FS[:, kr.FS_TDIV]
+
+    @property
+    def effective_substep(self) -> np.ndarray:
+        """Integration step of each trajectory [s]: ``substep / 2^k_ref`` (automatic refinement)."""
+        return self.substep / 2.0 ** self.TP[:, kr.TP_REF]
+
+    @property
+    def friction_work(self) -> np.ndarray:
+        """Work of the friction sheet since each reset [J], as integrated (:func:`kr.friction_work`)."""
+        return self.FS[:, kr.FS_EW]
 
     @property
     def n_events(self) -> np.ndarray:
