@@ -25,7 +25,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, INPUTS, FinActuatorSystem
-from flutter_env.model.friction import stribeck
+from flutter_env.model.friction import bristle_rate_partials
+from flutter_env.model.motor import mode_bound, saturation_mode, terminal_voltage, voltage_limits
+from flutter_env.model.screw_fork import has_tan_correction, initial_regime, tan_correction_partials
+from flutter_env.sim import _kernels as kr
 
 # saturation modes: 0 linear, +1/-1 at the supply limit, +2/-2 at the current limit
 SAT_MODES = (-2, -1, 0, 1, 2)
@@ -72,16 +75,13 @@ def output_signals(system: FinActuatorSystem, states: np.ndarray, cmd: np.ndarra
     cu, du = system.u_cmd_row
     nl = system.layout.n_lin
     u_cmd = states[:, :nl] @ cu + du[0] * cmd + du[1] * u_aug
-    bounds = np.array([system.voltage_bounds(w) for w in states[:, idx["omega0"]]]).reshape(-1, 2)
-    volt = np.clip(u_cmd, bounds[:, 0], bounds[:, 1])
-    v = states[:, idx["delta_dot"]]
-    z = states[:, -1]
-    if system.friction_on:
-        fr = system.params.friction
-        zd = v - fr.sigma0 * np.abs(v) * z / stribeck(fr, v)
-        tf = fr.sigma0 * z + fr.sigma1 * zd + fr.sigma2 * v
-    else:
-        tf = np.zeros_like(v)
+    mo = system.params.motor
+    volt = terminal_voltage(np.ascontiguousarray(u_cmd), np.ascontiguousarray(states[:, idx["omega0"]]),
+                            mo.u_max, mo.current_headroom, mo.Ce)
+    v = np.ascontiguousarray(states[:, idx["delta_dot"]])
+    z = np.ascontiguousarray(states[:, -1])
+    params = kr.params_vector(system.e, system.friction_coefficients, system.friction_on)
+    tf = kr.friction_torques(z, v, params[None, :])
     return {"delta": states[:, idx["delta"]], "delta_dot": v, "current": states[:, idx["i"]],
             "voltage": volt, "friction_torque": tf, "friction_power": tf * v}
 
@@ -98,8 +98,8 @@ class _ModeRHS:
         self.id, self.iv, self.iw0 = sys.i_delta, sys.i_delta_dot, sys.idx["omega0"]
         self.cu, self.du_row = sys.u_cmd_row
         mo = sys.params.motor
-        self.U, self.head, self.Ce = mo.u_max, mo.resistance_total * mo.i_max, mo.Ce
-        self.fr = sys.params.friction
+        self.U, self.head, self.Ce = mo.u_max, mo.current_headroom, mo.Ce
+        self.fr = sys.friction_coefficients
 
     def _text(self, t: float) -> float:
         return float(self.t_ext(t)) if callable(self.t_ext) else float(self.t_ext)
@@ -109,13 +109,7 @@ class _ModeRHS:
 
     def bound(self, y: np.ndarray) -> float:
         """The active voltage bound of the saturation mode."""
-        s = self.sat
-        if s == 1:
-            return self.U
-        if s == -1:
-            return -self.U
-        w = y[self.iw0]
-        return self.Ce * w + self.head if s == 2 else self.Ce * w - self.head
+        return mode_bound(self.sat, y[self.iw0], self.U, self.head, self.Ce)
 
     def inputs(self, t: float, y: np.ndarray) -> tuple[np.ndarray, float]:
         sys = self.sys
@@ -143,22 +137,14 @@ class _ModeRHS:
         v, z, d = y[self.iv], y[-1], y[self.id]
         if sys.friction_on:
             fr = self.fr
-            g = float(stribeck(fr, v))
-            dg = (fr.Fs - fr.Fc) * math.exp(-((v / fr.Vs) ** 2)) * (-2.0 * v / fr.Vs**2)
-            a = fr.sigma0 * self.vs
-            dzd_dz = -a * v / g
-            dzd_dv = 1.0 - a * z * (g - v * dg) / (g * g)
+            dzd_dz, dzd_dv = bristle_rate_partials(z, v, self.vs, fr["sigma0"], fr["Fc"], fr["Fs"], fr["Vs"])
             J[n, n] = dzd_dz
             J[n, self.iv] = dzd_dv
-            J[:n, n] += self.B[:, IN_TB] * (fr.sigma0 + fr.sigma1 * dzd_dz)
-            J[:n, self.iv] += self.B[:, IN_TB] * (fr.sigma1 * dzd_dv)
+            J[:n, n] += self.B[:, IN_TB] * (fr["sigma0"] + fr["sigma1"] * dzd_dz)
+            J[:n, self.iv] += self.B[:, IN_TB] * (fr["sigma1"] * dzd_dv)
         sc = sys.params.screw
-        if sc.fork_kinematics == "tan" and self.fp != 0 and sc.freeplay_model == "paper":
-            de = d - sys.e * self.fp
-            tt = math.tan(de)
-            sec2 = 1.0 + tt * tt
-            ddf_dd = -sc.kc * sc.Lbc * (sec2 - 1.0) - sc.cc * sc.Lbc * 2.0 * sec2 * tt * v
-            ddf_dv = -sc.cc * sc.Lbc * (sec2 - 1.0)
+        if has_tan_correction(sc) and self.fp != 0:
+            ddf_dd, ddf_dv = tan_correction_partials(d, v, self.fp, sys.e, sc.kc * sc.Lbc, sc.cc * sc.Lbc)
             J[:n, self.id] += self.B[:, IN_DF] * ddf_dd
             J[:n, self.iv] += self.B[:, IN_DF] * ddf_dv
         if self.sat != 0:
@@ -195,32 +181,28 @@ class _ModeRHS:
         U, head, Ce, w0 = self.U, self.head, self.Ce, self.iw0
         s = self.sat
         if s == 0:
-            make(lambda t, y: self.u_cmd(y) - min(U, Ce * y[w0] + head), 1, ("sat", "up"))
-            make(lambda t, y: self.u_cmd(y) - max(-U, Ce * y[w0] - head), -1, ("sat", "down"))
-        elif s == 1:
-            make(lambda t, y: self.u_cmd(y) - U, -1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] + head - U, -1, ("sat", 2))
-        elif s == 2:
-            make(lambda t, y: self.u_cmd(y) - (Ce * y[w0] + head), -1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] + head - U, 1, ("sat", 1))
-        elif s == -1:
-            make(lambda t, y: self.u_cmd(y) + U, 1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] - head + U, 1, ("sat", -2))
+            make(lambda t, y: self.u_cmd(y) - voltage_limits(y[w0], U, head, Ce)[1], 1, ("sat", "up"))
+            make(lambda t, y: self.u_cmd(y) - voltage_limits(y[w0], U, head, Ce)[0], -1, ("sat", "down"))
         else:
-            make(lambda t, y: self.u_cmd(y) - (Ce * y[w0] - head), 1, ("sat", 0))
-            make(lambda t, y: Ce * y[w0] - head + U, -1, ("sat", -1))
+            # leave the bound (back to linear), or hand over between the supply (±1) and the
+            # current limit (±2) where the two bounds cross
+            sg = 1 if s > 0 else -1
+
+            def bound(m, y):
+                return mode_bound(m, y[w0], U, head, Ce)
+
+            make(lambda t, y: self.u_cmd(y) - bound(s, y), -sg, ("sat", 0))
+            # the current-limit bound C_e ω ± headroom moves inside the supply bound ±u_max (from the
+            # supply: s = ±1), or out beyond it (from the current limit: s = ±2)
+            make(lambda t, y: bound(2 * sg, y) - bound(sg, y), -sg if abs(s) == 1 else sg,
+                 ("sat", 3 * sg - s))
         make(lambda t, y: abs(y[self.id]) - delta_limit, 1, ("diverged", None))
         return ev
 
 
 def _sat_mode(sys: FinActuatorSystem, u_cmd: float, w0: float) -> int:
     mo = sys.params.motor
-    head = mo.resistance_total * mo.i_max
-    if u_cmd >= min(mo.u_max, mo.Ce * w0 + head):
-        return 1 if mo.u_max <= mo.Ce * w0 + head else 2
-    if u_cmd <= max(-mo.u_max, mo.Ce * w0 - head):
-        return -1 if -mo.u_max >= mo.Ce * w0 - head else -2
-    return 0
+    return int(saturation_mode(float(u_cmd), float(w0), mo.u_max, mo.current_headroom, mo.Ce))
 
 
 def simulate_reference(system: FinActuatorSystem, speed: float, duration: float, delta0: float = 0.0,
@@ -237,9 +219,7 @@ def simulate_reference(system: FinActuatorSystem, speed: float, duration: float,
     t0_wall = time.perf_counter()
     y = system.initial_state(delta0) if x0 is None else np.array(x0, dtype=float)
     atol = atol_scale * system.state_scales()
-    fp = system.regime_of(system.switch_value(y))
-    if system.e > 0 and abs(abs(system.switch_value(y)) - system.e) < 1e-15:
-        fp = 0
+    fp = int(initial_regime(system.switch_value(y), system.e))
     sat = _sat_mode(system, system.u_cmd(y, cmd, u_aug), y[system.idx["omega0"]])
     v = y[system.i_delta_dot]
     if v != 0.0:
