@@ -125,7 +125,8 @@ def test_friction_work_soft_corner_diverging():
     bristle relaxing at ~1e6 /s). Now: never below -σ0 z²/2 (here: never negative), within 2 % of a
     finely sampled reference up to 1 ms before the divergence, no sample past it.
     """
-    system = FinActuatorSystem(resolve_params(sets=SOFT))
+    # model v0, where the issue measured it (on v1 the soft-corner release at 1150 m/s needs > 0.2 s)
+    system = FinActuatorSystem(resolve_params(sets=("fin.preset=v0", *SOFT)))
     d0 = math.radians(1.0)
     fast = simulate_fast(system, 1150.0, 0.2, d0)
     assert fast.diverged and fast.t[-1] <= fast.t_diverged
