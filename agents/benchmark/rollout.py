@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -67,8 +66,10 @@ def rollout(controller: Controller, cases: list[dict], protocol: Protocol, guida
     """Run ``controller`` on every case in one batch; record what the metrics need."""
     from gymnasium.vector import AutoresetMode
 
+    from flutter_env.envs.core import action_inputs
     from flutter_env.envs.vector import FinFlutterVectorEnv
     from flutter_env.model.assembly import IN_CMD, IN_UAUG
+    from flutter_env.model.motor import terminal_voltage
 
     t0 = time.perf_counter()
     cfg = env_config(protocol, controller, "steps" if guidance else "hold")
@@ -82,7 +83,6 @@ def rollout(controller: Controller, cases: list[dict], protocol: Protocol, guida
     c_row, d_row = system.u_cmd_row
     n_lin = system.layout.n_lin
     mo = system.params.motor
-    head = mo.resistance_total * mo.i_max
     rec = {k: np.zeros((T, N)) for k in ("delta", "cmd", "act", "pf", "pel")}
     alive = np.zeros((T, N), bool)
     done = np.zeros(N, bool)
@@ -99,16 +99,12 @@ def rollout(controller: Controller, cases: list[dict], protocol: Protocol, guida
         live = ~done
         alive[k] = live
         X = venv.states
-        if cfg.action_mode == "voltage":
-            u_aug, cmd_eff = a[:, 0] * cfg.max_voltage, cmd
-        else:
-            u_aug, cmd_eff = np.zeros(N), cmd + a[:, 0] * math.radians(cfg.max_offset_deg)
+        u_aug, cmd_eff = action_inputs(a[:, 0], cmd, cfg)  # the env's own mapping
         with np.errstate(invalid="ignore", over="ignore"):
             u_cmd = X[:, :n_lin] @ c_row + d_row[IN_CMD] * cmd_eff + d_row[IN_UAUG] * u_aug
-            w0 = X[:, ix["omega0"]]
-            lo = np.clip(mo.Ce * w0 - head, -mo.u_max, mo.u_max)
-            hi = np.clip(mo.Ce * w0 + head, -mo.u_max, mo.u_max)
-            p_el = np.clip(u_cmd, lo, hi) * X[:, ix["i"]]
+            u_m = terminal_voltage(np.ascontiguousarray(u_cmd), np.ascontiguousarray(X[:, ix["omega0"]]),
+                                   mo.u_max, mo.current_headroom, mo.Ce)  # the drive's clip (motor.py)
+            p_el = u_m * X[:, ix["i"]]
         rec["delta"][k] = np.where(live, info["fin_angle_deg"], rec["delta"][k - 1] if k else 0.0)
         rec["cmd"][k] = np.degrees(cmd)
         rec["act"][k] = np.where(live, a[:, 0], 0.0)
