@@ -40,7 +40,7 @@ import math
 import numpy as np
 
 from flutter_env.errors import ParameterError, check_nonnegative, check_positive
-from flutter_env.model.friction import LuGreParams, stribeck
+from flutter_env.model.friction import LuGreParams, bristle_affine_update, friction_torque, stribeck
 
 __all__ = ["freeplay_df", "freeplay_df_numeric", "freeplay_mean", "freeplay_bias", "first_harmonic",
            "lugre_df", "coulomb_df"]
@@ -177,10 +177,8 @@ def lugre_df(params: LuGreParams, amplitude: float | np.ndarray, omega: float, *
     t_mid = t_end - 0.5 * h
     v_end = -np.outer(A, w * np.sin(w * t_end))  # (nA, n/2) velocities [rad/s]
     v_mid = -np.outer(A, w * np.sin(w * t_mid))
-    g_mid = stribeck(p, v_mid)
-    decay = np.exp(-p.sigma0 * np.abs(v_mid) / g_mid * h)  # exact frozen-velocity relaxation
-    zss = np.sign(v_mid) * g_mid / p.sigma0
-    g_end = stribeck(p, v_end)
+    c = p.coefficients()  # those of the selected friction law (LuGre, Dahl, ...)
+    decay, zss = bristle_affine_update(v_mid, h, c["sigma0"], c["Fc"], c["Fs"], c["Vs"])
 
     def sweep(z0: np.ndarray) -> np.ndarray:
         z, zs = z0.copy(), np.empty_like(v_end)
@@ -193,7 +191,7 @@ def lugre_df(params: LuGreParams, amplitude: float | np.ndarray, omega: float, *
     # z(t + T/2) = -z(t)): solve the half-period map z0 = -z(T/2) by secant steps,
     # which converges in a few sweeps even in pre-sliding, where the plain iteration
     # forgets its start only at the slow rate σ0 A/g per period.
-    scale = np.minimum(float(stribeck(p, 0.0)) / p.sigma0, A)
+    scale = np.minimum(float(stribeck(p, 0.0)) / c["sigma0"], A)
     z0 = scale.copy()  # at δ = A after positive motion: bristles bent forward
     r0 = -sweep(z0)[:, -1] - z0
     z1 = z0 + r0
@@ -206,8 +204,7 @@ def lugre_df(params: LuGreParams, amplitude: float | np.ndarray, omega: float, *
         z0, r0 = z1, r1
         z1 = z1 + step
     zs = sweep(z1)
-    zd = v_end - p.sigma0 * np.abs(v_end) * zs / g_end
-    tf_half = p.sigma0 * zs + p.sigma1 * zd + p.sigma2 * v_end
+    tf_half = friction_torque(p, zs, v_end)
     # samples at t_j = (j+1)h over the whole period (second half by the odd symmetry),
     # then shift the phase reference back to t = 0
     tf = np.concatenate([tf_half, -tf_half], axis=1)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 from flutter_env.model.assembly import IN_CMD, FinActuatorSystem
 
@@ -27,15 +26,15 @@ def command_response(system: FinActuatorSystem, freqs_hz: np.ndarray, V: float =
 def step_response(system: FinActuatorSystem, duration: float = 0.3, dt: float = 2e-4,
                   V: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Unit command step response of the linear model (exact zero-order-hold propagation)."""
+    from flutter_env.sim.fast import hold_maps
+
     A, B = system.linear_system(V, 1)
-    n = A.shape[0]
-    Phi = expm(np.block([[A, B[:, [IN_CMD]]], [np.zeros((1, n + 1))]]) * dt)
-    x = np.zeros(n + 1)
-    x[-1] = 1.0
+    Phi, Gamma, _ = hold_maps(A, B[:, [IN_CMD]], dt)
+    x = np.zeros(A.shape[0])
     t = np.arange(1, int(round(duration / dt)) + 1) * dt
     y = np.empty(t.size)
     for k in range(t.size):
-        x = Phi @ x
+        x = Phi @ x + Gamma[:, 0]
         y[k] = x[system.i_delta]
     return t, y
 

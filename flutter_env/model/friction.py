@@ -214,6 +214,17 @@ def bristle_solution(z: float, v: float, L: float, sigma0: float, Fc: float, Fs:
     return z * E + v * L * p1, z * L * p1 + v * L * L * p2, z * L * L * q1 + v * L * L * L * q2
 
 
+def bristle_affine_update(v: np.ndarray, L: float, sigma0, Fc, Fs, Vs) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`bristle_solution`'s ``z(L)`` as the affine map ``z -> z_ss + (z - z_ss)·decay`` (arrays).
+
+    ``decay = e^{-σ0|v|L/g(v)}``, ``z_ss = sgn(v) g(v)/σ0`` (the same exact frozen-velocity
+    solution, in the form a periodic sweep over many velocities iterates cheaply; at
+    ``v = 0``, ``decay = 1`` and ``z_ss = 0``).
+    """
+    g = stribeck_level.py_func(v, Fc, Fs, Vs)
+    return np.exp(-sigma0 * np.abs(v) / g * L), np.sign(v) * g / sigma0
+
+
 # ----------------------------------------------------------------------------- parameter-set forms
 def stribeck(p: LuGreParams, v: float | np.ndarray) -> float | np.ndarray:
     """``g(v)`` of Eq. (13) [N·m] for the coefficients of ``p`` (numbers or arrays)."""

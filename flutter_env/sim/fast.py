@@ -541,7 +541,7 @@ class FastStepper:
         """Flight speed [m/s] for the following steps (takes effect immediately)."""
         self.speed = float(speed)
         s = self.sets.slot(self.speed)  # may grow the store: index it afterwards
-        self._mat = self.sets.mat[s]
+        self.matrices = self.sets.mat[s]  # the current speed's matrix set (what the kernel takes)
 
     def set_params(self, freeplay: float | None = None, friction: dict | None = None) -> None:
         """Freeplay half-width [rad] and LuGre overrides (see :func:`trajectory_params`)."""
@@ -589,7 +589,7 @@ class FastStepper:
         it), ``info`` has ``t``, ``diverged``, ``t_diverged``, ``n_events`` (located switches
         so far), ``regime`` (freeplay) and ``sat_mode``.
         """
-        kr.advance(self._mat, self.rows, self.x, self.fs, self.is_, self.tp, float(cmd), float(u_aug),
+        kr.advance(self.matrices, self.rows, self.x, self.fs, self.is_, self.tp, float(cmd), float(u_aug),
                    float(T_ext), int(n_substeps), self.ip, self.cp, self._scr, self._norec, 1)
         div = bool(self.is_[kr.IS_DIV])
         return self.x, {"t": float(self.fs[kr.FS_T]), "diverged": div,
@@ -673,7 +673,7 @@ def simulate_fast(system: FinActuatorSystem, speed: float, duration: float, delt
     n_rec = 1 + n_total // rec_every
     rec = np.empty((n_rec, st.n + 2))  # the state, then the friction work [J] (kr.friction_work)
     tk = time.perf_counter()
-    nrec = kr.run_single(st._mat, st.rows, st.x, st.fs, st.is_, st.tp, c, ua, te, n_sub, n_total, st.ip,
+    nrec = kr.run_single(st.matrices, st.rows, st.x, st.fs, st.is_, st.tp, c, ua, te, n_sub, n_total, st.ip,
                          st.cp, rec_every, rec)
     kernel_time = time.perf_counter() - tk
     work = rec[:nrec, st.n + 1].copy()
