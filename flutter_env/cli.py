@@ -1,9 +1,11 @@
 """The ``flutter-env`` command line (also ``python -m flutter_env``).
 
-Subcommands: ``config``, ``simulate``, ``sweep``, ``flutter``, ``stiffness``, ``bench``, ``reproduce``. Every
-subcommand takes ``--json`` for machine-readable output on stdout; the fields and
-their units are documented in docs/cli.md. Bad input prints one line
-``flutter-env: error: ...`` naming the parameter and its allowed range, exit 2.
+Subcommands: ``config``, ``simulate``, ``sweep`` (here), ``flutter``, ``stiffness``,
+``reproduce``, ``sensitivity``, ``bench`` (:mod:`flutter_env.cli_analysis`), and those other
+packages declare (``evaluate``, from ``agents``). Every subcommand takes ``--json`` for
+machine-readable output on stdout; the fields and their units are documented in
+docs/cli.md. Bad input prints one line ``flutter-env: error: ...`` naming the parameter
+and its allowed range, exit 2.
 """
 
 from __future__ import annotations
@@ -15,20 +17,23 @@ import re
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from flutter_env import __version__
+from flutter_env.cli_analysis import cmd_bench, cmd_flutter, cmd_reproduce, cmd_sensitivity, cmd_stiffness
+from flutter_env.cli_common import (
+    MAX_DURATION,
+    MAX_SPEED,
+    check_out,
+    emit,
+    fmt_num,
+    integrator_choice,
+    parse_speeds,
+    resolve_cli_params,
+)
 from flutter_env.errors import ParameterError
 
 EXIT_BAD_INPUT = 2
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a command killed by a closed pipe
 
-#: Bounds on work that cannot be useful beyond them (each error message names the bound).
-MAX_SPEED = 3000.0  # m/s: piston theory, and the env's speed range (flutter_env.envs.randomization)
-MAX_DURATION = 100.0  # s of simulated time per release: ~25 MB of trajectory at 1 kHz
-MAX_SPEED_POINTS = 10_000  # speeds of a sweep or of the p-k grid
-MAX_H1_TIME = 1000.0  # s: h1 sweep period times averages
-MAX_CYCLES = 10_000  # stepped-sine cycles per frequency
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -177,45 +182,11 @@ def _band_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-freq", type=int, default=82, help="number of frequency points (default 82)")
 
 
-def _params(args):
-    from flutter_env.config import resolve_params
-
-    return resolve_params(args.config, args.sets, args.scales, args.freeplay_deg, args.friction)
-
-
-def _integrator(name: str) -> str:
-    from flutter_env.sim.release import fast_available
-
-    if name == "auto":
-        return "fast" if fast_available() else "reference"
-    if name == "fast" and not fast_available():
-        raise ParameterError("--integrator fast is not available in this build (use reference)")
-    return name
-
-
-def _check_out(path: str | None, folder: bool = False) -> None:
-    """Refuse an output path that cannot be written before the work starts."""
-    if path:
-        from flutter_env.io import check_writable
-
-        check_writable(path, folder=folder)
-
-
-def _emit(args, data: dict, lines: list[str]) -> None:
-    if args.json:
-        from flutter_env.strict_json import dumps
-
-        sys.stdout.write(dumps(data, indent=2) + "\n")
-    else:
-        print("\n".join(lines))
-
-
-# ------------------------------------------------------------------ commands
 def cmd_config(args) -> int:
     from flutter_env.config import describe
     from flutter_env.model.assembly import FinActuatorSystem
 
-    params = _params(args)
+    params = resolve_cli_params(args)
     system = FinActuatorSystem(params)
     sc = params.screw
     derived = {
@@ -235,7 +206,7 @@ def cmd_config(args) -> int:
     lines = [f"{r['path']:<{w}}  {r['value']!s:>14}  {r['unit']:<12} {r['doc']}" for r in rows]
     lines.append("")
     lines += [f"{k:<{w}}  {v['value']!s:>14}  {v['unit']}" for k, v in derived.items()]
-    _emit(args, data, lines)
+    emit(args, data, lines)
     return 0
 
 
@@ -247,12 +218,7 @@ def _case(args, speed: float):
     check_range("--duration", args.duration, 0.0, MAX_DURATION, lo_open=True)
 
     return ReleaseCase(speed=speed, duration=args.duration, delta0_deg=args.delta0_deg,
-                       integrator=_integrator(args.integrator), delta_limit_deg=args.delta_limit_deg)
-
-
-def _num(value: float | None, fmt: str, missing: str = "-") -> str:
-    """``value`` formatted, or ``missing`` where it is undefined (JSON null)."""
-    return missing if value is None or not math.isfinite(value) else format(value, fmt)
+                       integrator=integrator_choice(args.integrator), delta_limit_deg=args.delta_limit_deg)
 
 
 def _summary_lines(r: dict) -> list[str]:
@@ -261,8 +227,8 @@ def _summary_lines(r: dict) -> list[str]:
     return [f"speed {r['speed_m_s']:.2f} m/s, e = {r['freeplay_deg']:g} deg, friction {r['friction']}, "
             f"delta0 = {r['delta0_deg']:g} deg, {r['integrator']} integrator",
             f"class: {r['classification']}{div}",
-            f"amplitude: {_num(r['amplitude_deg'], '.5f')} deg{ae}, "
-            f"frequency {_num(r['frequency_hz'], '.3f')} Hz",
+            f"amplitude: {fmt_num(r['amplitude_deg'], '.5f')} deg{ae}, "
+            f"frequency {fmt_num(r['frequency_hz'], '.3f')} Hz",
             f"mean friction power: {r['mean_friction_power_w']:.4f} W, friction energy "
             f"{r['friction_energy_j']:.4f} J",
             f"wall time {r['wall_time_s']:.3f} s ({r['realtime_factor'] or 0:.1f}x real time)"]
@@ -272,38 +238,17 @@ def cmd_simulate(args) -> int:
     from flutter_env.model.assembly import FinActuatorSystem
     from flutter_env.sim.release import run_release
 
-    params = _params(args)
+    params = resolve_cli_params(args)
     case = _case(args, args.speed)
-    _check_out(args.out, folder=True)
+    check_out(args.out, folder=True)
     system = FinActuatorSystem(params)
     result, tr = run_release(params, case, system)
     if args.out:
         from flutter_env.sim.output import save_trajectory
 
         result["files"] = save_trajectory(Path(args.out), system, tr, result)
-    _emit(args, result, _summary_lines(result))
+    emit(args, result, _summary_lines(result))
     return 0
-
-
-def parse_speeds(text: str) -> np.ndarray:
-    """``START:STOP:STEP`` (inclusive) or ``a,b,c`` speeds [m/s]."""
-    try:
-        if ":" in text:
-            a, b, c = (float(x) for x in text.split(":"))
-            if not (c > 0 and b >= a and math.isfinite(a) and math.isfinite(b)):
-                raise ValueError
-            n = (b - a) / c + 1
-            v = np.arange(a, b + 0.5 * c, c) if n <= MAX_SPEED_POINTS else np.zeros(MAX_SPEED_POINTS + 1)
-        else:
-            v = np.array([float(x) for x in text.split(",") if x.strip()])
-    except ValueError:
-        raise ParameterError(f"--speeds must be START:STOP:STEP with STEP > 0 and STOP >= START, "
-                             f"or a comma list (got {text!r})") from None
-    if v.size == 0 or v.size > MAX_SPEED_POINTS or np.any(v < 0) or np.any(v > MAX_SPEED) \
-            or not np.all(np.isfinite(v)):
-        raise ParameterError(f"--speeds must be 1 to {MAX_SPEED_POINTS} speeds in [0, {MAX_SPEED:g}] m/s "
-                             f"(got {text!r})")
-    return v
 
 
 def onset_speed(points: list[dict]) -> tuple[float | None, float | None]:
@@ -314,13 +259,13 @@ def onset_speed(points: list[dict]) -> tuple[float | None, float | None]:
 
 
 def cmd_sweep(args) -> int:
-    params = _params(args)
+    params = resolve_cli_params(args)
     speeds = parse_speeds(args.speeds)
     if args.jobs < 0:
         raise ParameterError(f"--jobs must be >= 0 (got {args.jobs})")
     studies = _study_specs(args, params)
     cases = [_case(args, float(v)) for v in speeds]
-    _check_out(args.out)
+    check_out(args.out)
     from flutter_env.parallel import run_releases
 
     points = run_releases([(params, c) for c in cases], jobs=args.jobs, desc="sweep", backend=args.backend,
@@ -338,8 +283,8 @@ def cmd_sweep(args) -> int:
     for r in points:
         ae = "-" if r["amplitude_over_e"] is None else f"{r['amplitude_over_e']:.3f}"
         lines.append(f"{r['speed_m_s']:10.2f} {r['classification']:>10} "
-                     f"{_num(r['amplitude_deg'], '10.5f'):>10} {ae:>8} {_num(r['frequency_hz'], '8.3f'):>8} "
-                     f"{r['mean_friction_power_w']:9.4f}")
+                     f"{fmt_num(r['amplitude_deg'], '10.5f'):>10} {ae:>8} "
+                     f"{fmt_num(r['frequency_hz'], '8.3f'):>8} {r['mean_friction_power_w']:9.4f}")
     lines.append(f"onset of oscillation: {onset if onset is not None else 'none in range'} m/s "
                  f"(last converged: {last})")
     for sd in data.get("studies", []):
@@ -352,7 +297,7 @@ def cmd_sweep(args) -> int:
             ons = "none in range" if on is None else f"{on:.2f} m/s"
             lines.append(f"  {ln['label']:<22} onset {ons:>14}  LCO at {n_lco}, diverged at {n_div} of "
                          f"{len(cls)} speeds")
-    _emit(args, data, lines)
+    emit(args, data, lines)
     return 0
 
 
@@ -419,219 +364,12 @@ def _run_studies(args, params, speeds, specs) -> list[dict]:
     try:
         for name, parameter, variants in specs:
             lines = run_study(params, variants, speeds, duration=args.duration,
-                              delta_limit_deg=args.delta_limit_deg, integrator=_integrator(args.integrator),
-                              jobs=args.jobs, bar=bar)
+                              delta_limit_deg=args.delta_limit_deg,
+                              integrator=integrator_choice(args.integrator), jobs=args.jobs, bar=bar)
             out.append({"study": name, "parameter": parameter, "lines": lines})
     finally:
         bar.close()
     return out
-
-
-def cmd_flutter(args) -> int:
-    from flutter_env.analysis.flutter_eig import flutter_eig, linear_params, max_growth
-    from flutter_env.errors import check_range
-    from flutter_env.model.assembly import FinActuatorSystem
-
-    params = linear_params(_params(args))
-    system = FinActuatorSystem(params)
-    _check_out(args.plot)
-    check_range("--v-min", args.v_min, 0.0, MAX_SPEED)
-    check_range("--v-max", args.v_max, 0.0, MAX_SPEED)
-    if not 0 <= args.v_min < args.v_max:
-        raise ParameterError(f"--v-min and --v-max must satisfy 0 <= v-min < v-max "
-                             f"(got {args.v_min:g}, {args.v_max:g})")
-    fp = flutter_eig(system, args.v_min, args.v_max)
-    if args.method == "eig":
-        data = {"schema": "flutter_env.flutter/1", **fp.to_dict()}
-        speed, freq = fp.speed, fp.frequency_hz
-        if args.plot:
-            from flutter_env.analysis.flutter_eig import track_modes
-            from flutter_env.analysis.plots import eig_plot
-
-            tracks = track_modes(system, np.linspace(args.v_min, args.v_max, 161), f_max_hz=250.0)
-            data["plot"] = str(_plot(eig_plot, tracks, args.plot, fp.speed))
-    else:
-        from flutter_env.analysis.dynamic_stiffness import frequency_grid
-        from flutter_env.analysis.vg import fin_actuator_model, pk_flutter, vg_flutter
-
-        model = fin_actuator_model(system)
-        if args.method == "vg":
-            grid = frequency_grid(args.f_min, args.f_max, args.n_freq)
-            res = vg_flutter(model, grid, args.v_min, args.v_max)
-        else:
-            if not 3 <= args.n_speeds <= MAX_SPEED_POINTS:
-                raise ParameterError(f"--n-speeds must be in [3, {MAX_SPEED_POINTS}] (got {args.n_speeds})")
-            res = pk_flutter(model, args.v_min, args.v_max, n_v=args.n_speeds)
-        speed, freq = res.speed, res.frequency_hz
-        data = {"schema": "flutter_env.flutter/1", **res.to_dict(),
-                "max_real_eig_at_v0_per_s": max_growth(system, 0.0),
-                "eig_flutter_speed_m_s": fp.speed, "eig_flutter_frequency_hz": fp.frequency_hz,
-                "speed_difference_vs_eig_pct": _pct(speed, fp.speed),
-                "frequency_difference_vs_eig_pct": _pct(freq, fp.frequency_hz)}
-        if args.plot:
-            from flutter_env.analysis.plots import pk_plot, vg_plot
-
-            data["plot"] = str(_plot(vg_plot if args.method == "vg" else pk_plot, res, args.plot))
-    if speed is None:
-        lines = [f"no flutter between {args.v_min:g} and {args.v_max:g} m/s ({args.method})"]
-    else:
-        lines = [f"linear flutter ({args.method}): speed {speed:.2f} m/s, frequency {freq:.4f} Hz"]
-        if args.method != "eig" and fp.speed is not None:
-            lines.append(f"eig: {fp.speed:.2f} m/s, {fp.frequency_hz:.4f} Hz "
-                         f"(differences {data['speed_difference_vs_eig_pct']:+.4f} %, "
-                         f"{data['frequency_difference_vs_eig_pct']:+.4f} %)")
-    if args.method == "vg":
-        lines.append(f"{'f_ref Hz':>9} {'V_i m/s':>10} {'f_i Hz':>9}")
-        for fr_, v, f in zip(res.reference_hz, res.crossing_speed, res.crossing_hz, strict=True):
-            row = f"{v:10.2f} {f:9.4f}" if np.isfinite(v) else f"{'-':>10} {'-':>9}"
-            lines.append(f"{fr_:9.3f} {row}")
-    if args.plot:
-        lines.append(f"plot: {data['plot']}")
-    _emit(args, data, lines)
-    return 0
-
-
-def _pct(a: float | None, b: float | None) -> float | None:
-    return None if a is None or b is None else 100.0 * (a - b) / b
-
-
-def _plot(fn, *a):
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise ParameterError("--plot needs matplotlib (pip install 'flutter_env[plots]')") from None
-    return fn(*a)
-
-
-def cmd_stiffness(args) -> int:
-    from flutter_env.analysis.dynamic_stiffness import (
-        DEFAULT_J_OUT,
-        ActuatorModel,
-        dynamic_stiffness,
-        exact_stiffness,
-        frequency_grid,
-    )
-    from flutter_env.errors import check_finite, check_positive
-
-    params = _params(args)
-    freqs = frequency_grid(args.f_min, args.f_max, args.n_freq)
-    _check_out(args.plot)
-    j_out = DEFAULT_J_OUT if args.j_out is None else check_positive("--j-out", args.j_out)
-    amp = check_positive("--amplitude", args.amplitude)
-    d0 = math.radians(check_finite("--delta0-deg", args.delta0_deg))
-    model = ActuatorModel(params, j_out)
-    kw: dict = {}
-    if args.method in ("h1", "stepped-sine"):
-        kw["integrator"] = args.integrator
-    if args.method == "h1":
-        if args.n_avg < 1:
-            raise ParameterError(f"--n-avg must be >= 1 (got {args.n_avg})")
-        period = check_positive("--period", args.period)
-        if period * args.n_avg > MAX_H1_TIME:
-            raise ParameterError(f"--period times --n-avg must be <= {MAX_H1_TIME:g} s of simulated sweep "
-                                 f"(got {period * args.n_avg:g})")
-        kw.update(period=period, n_avg=args.n_avg)
-    if args.method == "stepped-sine":
-        if not 1 <= args.cycles <= MAX_CYCLES:
-            raise ParameterError(f"--cycles must be in [1, {MAX_CYCLES}] (got {args.cycles})")
-        kw["n_cycles"] = args.cycles
-    res = dynamic_stiffness(model, args.method, freqs, amp, d0, **kw)
-    from dataclasses import replace as _replace
-
-    from flutter_env.analysis.flutter_eig import linear_params
-
-    lin = exact_stiffness(ActuatorModel(linear_params(params), j_out), freqs, amp)
-    err = res.errors_against(lin)
-    data = {"schema": "flutter_env.stiffness/1", **res.to_dict(),
-            "freeplay_deg": params.screw.freeplay_deg,
-            "friction": "nominal" if params.friction.enabled else "none",
-            "exact_linear": {"magnitude_n_m_per_rad": lin.magnitude.tolist(),
-                             "phase_deg": lin.phase_deg.tolist()},
-            "max_magnitude_error_pct_vs_linear": err["max_magnitude_error_pct"],
-            "max_phase_error_deg_vs_linear": err["max_phase_error_deg"]}
-    lines = [f"dynamic stiffness ({args.method}), e = {params.screw.freeplay_deg:g} deg, friction "
-             f"{data['friction']}, load amplitude {amp:g} N·m, delta0 = {args.delta0_deg:g} deg, "
-             f"J_out = {j_out:g} kg·m²",
-             f"{'f Hz':>8} {'|k| N·m/rad':>12} {'phase deg':>10} {'A deg':>9} {'coherence':>10}"]
-    coh = res.coherence if res.coherence is not None else np.full(freqs.size, np.nan)
-    for f, m, ph, a, c in zip(freqs, res.magnitude, res.phase_deg, np.degrees(res.response_amplitude), coh,
-                              strict=True):
-        cs = "-" if not np.isfinite(c) else f"{c:.5f}"
-        lines.append(f"{f:8.3f} {m:12.3f} {ph:10.4f} {a:9.5f} {cs:>10}")
-    dm, dp = err["max_magnitude_error_pct"], err["max_phase_error_deg"]
-    lines.append(f"against the exact linear actuator: max |k| difference {dm:.4f} %, "
-                 f"max phase difference {dp:.4f} deg")
-    if args.plot:
-        from flutter_env.analysis.plots import bode_plot
-
-        ref = _replace(lin, method="exact linear")
-        data["plot"] = str(_plot(bode_plot, [res, ref], args.plot))
-        lines.append(f"plot: {data['plot']}")
-    _emit(args, data, lines)
-    return 0
-
-
-def cmd_reproduce(args) -> int:
-    import time
-
-    from flutter_env.analysis.reproduce import SCHEMA, reproduce
-    from flutter_env.config import resolve_params
-
-    if args.jobs < 0:
-        raise ParameterError(f"--jobs must be >= 0 (got {args.jobs})")
-    base = resolve_params(args.config, args.sets)
-    _check_out(args.out, folder=True)
-    t0 = time.perf_counter()
-    res = reproduce(args.out, quick=args.quick, base=base, jobs=args.jobs)
-    wall = time.perf_counter() - t0
-    data = {"schema": SCHEMA, "out_dir": str(Path(args.out)), "quick": bool(args.quick), "wall_time_s": wall,
-            "n_releases": res["n_releases"], "n_frequency_tasks": res["n_frequency_tasks"],
-            "n_workers": res["n_workers"], "files": res["files"], "agreement_counts": res["agreement_counts"],
-            "claims": [{k: c[k] for k in ("id", "source", "paper", "ours", "agrees", "why")}
-                       for c in res["claims"]]}
-    lines = [f"{c['id']:<4} {c['agrees']:<7} {c['paper']}" for c in res["claims"]]
-    lines += ["", "agreement: " + ", ".join(f"{k} {v}" for k, v in res["agreement_counts"].items()),
-              f"report: {res['files']['report']}", f"results: {res['files']['results']}",
-              f"figures: {len(res['figures'])} PNG files in {args.out}",
-              f"total wall time: {wall:.1f} s ({res['n_workers']} worker processes)"]
-    _emit(args, data, lines)
-    if args.json:
-        print(f"reproduce: total wall time {wall:.1f} s", file=sys.stderr)
-    return 0
-
-
-def cmd_sensitivity(args) -> int:
-    from flutter_env.analysis.sensitivity import SensitivityStudy, run_sensitivity
-    from flutter_env.analysis.sensitivity_report import write_outputs
-
-    study = SensitivityStudy(n=args.n, seed=args.seed, speeds=tuple(parse_speeds(args.speeds)),
-                             reference_speed=args.reference_speed, duration=args.duration, window=args.window,
-                             n_resamples=args.resamples, confidence_level=args.confidence)
-    data = run_sensitivity(_params(args), study, jobs=args.jobs, backend=args.backend, address=args.address)
-    if args.out:
-        data["files"] = write_outputs(data, Path(args.out))
-    lines = [f"{data['n_runs']} releases; total indices S_Ti (first-order S_i):"]
-    for out, ix in data["indices"].items():
-        lines.append(f"  {out}: " + ", ".join(f"{k} {_num(v['total'], '.3f')} ({_num(v['first'], '.3f')})"
-                                              for k, v in ix.items()))
-    c = data["claims"]
-    lines.append(f"sigma1 dominates the onset: {c['sigma1_dominates']['holds']}; "
-                 f"Fs, Vs weak: {c['Fs_Vs_weak']['holds']}")
-    _emit(args, data, lines)
-    return 0
-
-
-def cmd_bench(args) -> int:
-    try:
-        from flutter_env.bench import run_bench
-    except ImportError:
-        raise ParameterError("bench needs the fast integrator, not available in this build") from None
-    from flutter_env.envs.bench_env import run_env_bench
-
-    data = run_bench(quick=args.quick)
-    data.update(run_env_bench(quick=args.quick))
-    _emit(args, data, [f"{k}: {v}" for k, v in data.items()])
-    return 0
 
 
 COMMANDS = {"config": cmd_config, "simulate": cmd_simulate, "sweep": cmd_sweep, "flutter": cmd_flutter,
