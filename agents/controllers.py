@@ -176,7 +176,7 @@ def design_model(system: FinActuatorSystem):
 
 def discretise(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Zero-order-hold discretisation ``(Ad, Bd)`` at step ``dt`` (the integrator's balanced expm)."""
-    from flutter_env.sim.fast import hold_maps
+    from flutter_env.sim.matrices import hold_maps
 
     Ad, Bd, _ = hold_maps(A, B, dt)
     return Ad, Bd

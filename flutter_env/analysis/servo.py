@@ -26,7 +26,7 @@ def command_response(system: FinActuatorSystem, freqs_hz: np.ndarray, V: float =
 def step_response(system: FinActuatorSystem, duration: float = 0.3, dt: float = 2e-4,
                   V: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Unit command step response of the linear model (exact zero-order-hold propagation)."""
-    from flutter_env.sim.fast import hold_maps
+    from flutter_env.sim.matrices import hold_maps
 
     A, B = system.linear_system(V, 1)
     Phi, Gamma, _ = hold_maps(A, B[:, [IN_CMD]], dt)

@@ -3,7 +3,8 @@
 Public API: :func:`simulate_fast` (one trajectory → :class:`~flutter_env.sim.reference.Trajectory`),
 :class:`FastStepper` (one trajectory stepped from Python, e.g. by a Gymnasium env),
 :class:`flutter_env.sim.batch.BatchStepper` / :func:`~flutter_env.sim.batch.simulate_batch`
-(many trajectories in one compiled call), :class:`MatrixSets` (the per-speed cache).
+(many trajectories in one compiled call), :class:`~flutter_env.sim.matrices.MatrixSets`
+(the per-speed cache of the hold maps, :mod:`flutter_env.sim.matrices`).
 
 Method (kernels in :mod:`flutter_env.sim._kernels`). The model is linear between
 switches: per freeplay regime (contact/gap; ±1 differ only by the affine offset
@@ -66,243 +67,30 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
-from collections.abc import Sequence
 
 import numpy as np
-import scipy.linalg as sla
 
 from flutter_env.errors import ParameterError
-from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, FinActuatorSystem
+from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.friction import COEFFICIENTS, model_coefficients
 from flutter_env.model.motor import saturation_mode, terminal_voltage
-from flutter_env.model.screw_fork import fork_force_vectors, has_tan_correction, initial_regime
+from flutter_env.model.screw_fork import has_tan_correction, initial_regime
 from flutter_env.sim import _kernels as kr
+from flutter_env.sim.matrices import (  # noqa: F401 (re-exported: the fast integrator's public API)
+    DEFAULT_LEVELS,
+    DEFAULT_SUBSTEP,
+    SHARED_CACHE_SPEEDS,
+    MatrixSets,
+    balanced_expm,
+    discretise,
+    hold_maps,
+    kernel_rows,
+    matrix_sets,
+    mode_matrices,
+    n_out,
+    viscous_in_A,
+)
 from flutter_env.sim.reference import Trajectory
-
-#: Default substep [s] (4 per 1 ms control step); chosen by the accuracy study in the tests.
-DEFAULT_SUBSTEP = 2.5e-4
-#: Bisection levels: switches are located to ``substep / 2**DEFAULT_LEVELS``.
-DEFAULT_LEVELS = 8
-#: Columns of ``B`` used by the kernels, in the order of :data:`flutter_env.sim._kernels.U_NAMES`.
-_B_COLS = (0, 1, 2, IN_TB, IN_DF, IN_DU)
-
-
-# ----------------------------------------------------------------------------- matrices
-def balanced_expm(M: np.ndarray) -> np.ndarray:
-    """``e^M`` of a badly scaled matrix: balanced first, then the compiled Padé-13 expm.
-
-    Balancing matters here: the model's augmented matrices have norms ~1e11 (gear
-    scales), which an unbalanced scaling-and-squaring handles with a needlessly large
-    number of squarings. The exponential is :func:`flutter_env.sim._kernels.expm`
-    (no threaded BLAS, see there).
-    """
-    Mb, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
-    return kr.expm(Mb) * sc[:, None] / sc[None, :]
-
-
-def hold_maps(A: np.ndarray, B: np.ndarray, tau: float, ramps: Sequence[int] = ()
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(Φ, Γ0, Γ1)`` of ``ẋ = A x + B u`` over ``tau`` from one expm of the augmented matrix.
-
-    ``Φ = e^{Aτ}``, ``Γ0 = ∫_0^τ e^{A(τ-s)} ds B`` (zero-order hold) and ``Γ1`` the
-    response to unit ramps ``s/τ`` of the inputs ``ramps`` (``(n, len(ramps))``).
-    ``ξ = (x, u, r)`` with ``ẋ = A x + B u``, ``u̇[ramps] = r/τ``, ``ṙ = 0``: the top row
-    of ``e^{Mτ}`` is ``[Φ, Γ0, Γ1]`` (:func:`balanced_expm`).
-    """
-    n, m, nr = A.shape[0], B.shape[1], len(ramps)
-    M = np.zeros((n + m + nr, n + m + nr))
-    M[:n, :n] = A * tau
-    M[:n, n:n + m] = B * tau
-    for j, col in enumerate(ramps):
-        M[n + col, n + m + j] = 1.0
-    E = balanced_expm(M)
-    return E[:n, :n].copy(), E[:n, n:n + m].copy(), E[:n, n + m:].copy()
-
-
-#: Inputs of the kernels' maps that get a ramp response Γ1: ``T_b`` and ``dF`` (columns 3, 4 of U_NAMES).
-_RAMPS = (3, 4)
-
-
-def n_out(n: int) -> int:
-    """Output rows of the kernel matrices: the state, the switching value and ``u_lin``, padded to 4."""
-    return -(-(n + 2) // 4) * 4
-
-
-def discretise(A: np.ndarray, B: np.ndarray, h: float, levels: int, extra_rows: np.ndarray) -> np.ndarray:
-    """Matrix set of one mode: ``M_k = [Φ | Γ0 | Γ1]`` over ``h/2^k`` for ``k = 0..levels``.
-
-    Level 0 is computed directly; levels ``1..K`` from the finest by squaring,
-    ``Φ_{k-1} = Φ_k²``, ``Γ0_{k-1} = Φ_kΓ0_k + Γ0_k``,
-    ``Γ1_{k-1} = (Φ_kΓ1_k + Γ0_k + Γ1_k)/2`` (the ramp over the doubled interval).
-    ``extra_rows`` (2, n) append ``extra_rows·M`` (switching value, PID part); zero
-    padding to :func:`n_out`. Returned transposed: shape (K+1, n+8, n_out(n)).
-    """
-    n = A.shape[0]
-    K = int(levels)
-    out = np.zeros((K + 1, n + kr.NXI, n_out(n)))
-    extra = np.ascontiguousarray(extra_rows, dtype=float)
-    kr.put_level(*hold_maps(A, B, h, _RAMPS), out, 0, n, extra)
-    if K > 0:
-        kr.square_levels(*hold_maps(A, B, h / 2**K, _RAMPS), K, out, n, extra)
-    return out
-
-
-def kernel_rows(system: FinActuatorSystem) -> np.ndarray:
-    """``rows`` (4, n) of the kernels: fork force of the gap and of contact, switching row, PID row.
-
-    ``F = k_c (ρθ3 - c L δ + c L e r) + c_c (ρω3 - c L δ̇)`` in contact (``c = 1``); in the
-    gap the paper's model keeps ``k_c ρθ3 + c_c ρω3`` (the dead zone acts on δ alone),
-    the relative model has no force.
-    """
-    sc = system.params.screw
-    lay = system.layout
-    rows = np.zeros((4, lay.n_lin))
-    for c in (0, 1):
-        travel, _ = fork_force_vectors(sc, c, lay.n_mech)
-        rows[c, lay.pos] = sc.kc * travel
-        rows[c, lay.vel] = sc.cc * travel
-    rows[2] = system.switch_row
-    rows[3] = system.u_cmd_row[0]
-    return rows
-
-
-def viscous_in_A(system: FinActuatorSystem) -> float:
-    """Viscous coefficient on ``δ̇`` inside the kernels' ``A`` [N·m·s/rad]: ``σ1 + σ2`` with friction.
-
-    ``σ2`` is in the assembly's ``A`` already; ``σ1`` (the bristle damping, as ``ż ≈ δ̇``)
-    is added here so that the fast ``σ1/J`` decay is integrated exactly (measured: 10x
-    smaller errors with σ1 ×10 than with σ1 in the friction input alone).
-    """
-    if not system.friction_on:
-        return 0.0
-    c = system.friction_coefficients
-    return c["sigma2"] + c["sigma1"]
-
-
-def mode_matrices(system: FinActuatorSystem, speed: float) -> list[list[tuple[np.ndarray, np.ndarray]]]:
-    """``(A, B)`` of every kernel mode at ``speed``: ``[c][q]``, ``c`` gap/contact, ``q = |m|``.
-
-    ``B`` has the columns of :data:`flutter_env.sim._kernels.U_NAMES`. In a saturated
-    mode ``du = g_q·x + d·u - b`` with ``g_1`` the PID output row (supply limit) and
-    ``g_2 = g_1 - C_e e_ω0`` (current limit); ``g_q`` and ``d`` move into ``A, B``.
-    """
-    cu, du = system.u_cmd_row
-    visc = viscous_in_A(system)
-    g2 = np.array(cu, dtype=float)
-    g2[system.idx["omega0"]] -= system.params.motor.Ce
-    out = []
-    for regime in (0, 1):
-        A, B = system.linear_system(float(speed), regime)
-        A = np.array(A)
-        B = np.asarray(B)[:, _B_COLS]
-        # the bristle damping σ1 (as ż ≈ δ̇) joins σ2 inside A (viscous_in_A); the friction
-        # input then carries σ0 z + σ1 (ż - δ̇) for the system's own LuGre values
-        s2_in_assembly = system.friction_coefficients["sigma2"] if system.friction_on else 0.0
-        A[:, system.i_delta_dot] += (visc - s2_in_assembly) * B[:, 3]
-        bdu = B[:, 5]
-        row = []
-        for g in (None, np.asarray(cu, dtype=float), g2):
-            if g is None:
-                row.append((A, B))
-                continue
-            Bq = B.copy()
-            Bq[:, 0] += bdu * du[0]
-            Bq[:, 1] += bdu * du[1]
-            row.append((A + np.outer(bdu, g), Bq))
-        out.append(row)
-    return out
-
-
-class MatrixSets:
-    """Per-speed cache of the discretised matrices, stacked for the kernels.
-
-    ``mat[s]`` (2, 3, K+1, n+8, n_out) holds the set of the speed in slot ``s`` (freeplay
-    gap/contact × saturation linear/supply/current limit; see
-    :mod:`flutter_env.sim._kernels`). Slots grow by doubling; :meth:`compact` drops
-    the speeds no longer needed.
-    """
-
-    def __init__(self, system: FinActuatorSystem, substep: float = DEFAULT_SUBSTEP,
-                 levels: int = DEFAULT_LEVELS, capacity: int = 4):
-        if not substep > 0:
-            raise ParameterError(f"substep must be positive (got {substep})")
-        if not 0 <= int(levels) <= 20:
-            raise ParameterError(f"levels must be in [0, 20] (got {levels})")
-        self.system = system
-        self.substep = float(substep)
-        self.levels = int(levels)
-        self.n = system.layout.n_lin
-        self._slot: dict[float, int] = {}
-        self._rows = kernel_rows(system)
-        self.mat = np.empty((max(1, int(capacity)), 2, 3, self.levels + 1, self.n + kr.NXI, n_out(self.n)))
-        self.n_computed = 0
-        self.seconds_computing = 0.0
-
-    def __len__(self) -> int:
-        return len(self._slot)
-
-    @property
-    def nbytes_per_set(self) -> int:
-        """Memory of one speed's matrix set [bytes]."""
-        return int(self.mat[0].nbytes)
-
-    def slot(self, speed: float) -> int:
-        """Slot of ``speed`` [m/s], computing its matrices on first use."""
-        key = float(speed)
-        s = self._slot.get(key)
-        if s is not None:
-            return s
-        t0 = time.perf_counter()
-        s = len(self._slot)
-        if s >= self.mat.shape[0]:
-            grown = np.empty((2 * self.mat.shape[0], *self.mat.shape[1:]))
-            grown[:s] = self.mat[:s]
-            self.mat = grown
-        extra = self._rows[2:4]
-        for c, row in enumerate(mode_matrices(self.system, key)):
-            for q, (A, B) in enumerate(row):
-                self.mat[s, c, q] = discretise(A, B, self.substep, self.levels, extra)
-        self._slot[key] = s
-        self.n_computed += 1
-        self.seconds_computing += time.perf_counter() - t0
-        return s
-
-    def slots(self, speeds: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Slots of many speeds (``int64`` array)."""
-        return np.array([self.slot(v) for v in np.ravel(speeds)], dtype=np.int64)
-
-    def compact(self, keep: Sequence[float] | np.ndarray) -> None:
-        """Keep only the speeds in ``keep`` (slots are renumbered: re-query them).
-
-        A new array is allocated, so views handed out before (``mat[s]``) stay valid.
-        """
-        keep_keys = sorted({float(v) for v in np.ravel(keep)} & set(self._slot))
-        old = [self._slot[k] for k in keep_keys]
-        mat = np.empty((max(4, 2 * len(old)), *self.mat.shape[1:]))
-        mat[: len(old)] = self.mat[old]
-        self.mat = mat
-        self._slot = {k: i for i, k in enumerate(keep_keys)}
-
-
-_CACHES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-#: Speeds kept by the shared cache of one system before it starts afresh (~0.4 MB each).
-SHARED_CACHE_SPEEDS = 256
-
-
-def matrix_sets(system: FinActuatorSystem, substep: float = DEFAULT_SUBSTEP,
-                levels: int = DEFAULT_LEVELS) -> MatrixSets:
-    """The shared :class:`MatrixSets` of ``system`` for ``(substep, levels)`` (one-trajectory use).
-
-    Once it holds :data:`SHARED_CACHE_SPEEDS` speeds it is replaced by an empty one;
-    steppers created before keep their own views of the old matrices.
-    """
-    per = _CACHES.setdefault(system, {})
-    key = (float(substep), int(levels))
-    ms = per.get(key)
-    if ms is None or len(ms) >= SHARED_CACHE_SPEEDS:
-        ms = per[key] = MatrixSets(system, substep, levels)
-    return ms
 
 
 # ----------------------------------------------------------------------------- constants
