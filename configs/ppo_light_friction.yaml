@@ -81,7 +81,7 @@ env_kwargs: {}              # the task is the id (flutter_env/envs/benchmark.py)
                             # FinFlutter-LightFriction-v0, with a `reward_shaping` transform inside
                             # train.py: configs/ppo_light_friction_legacy.yaml keeps that form, and the
                             # two give the same observations and rewards bit for bit
-                            # (tests/test_benchmark_task.py).
+                            # (tests/envs/test_benchmark_task.py).
 
 eval:                       # evaluation during training (deterministic, seeded scenarios), scored by the
                             # env's weighted reward (info["reward_unshaped"]), as before 0.13

@@ -413,7 +413,23 @@ def _error(exc: BaseException) -> int:
 
 
 def _run_command(args) -> int:
-    """The subcommand, every failure of the user's input turned into one line and exit 2."""
+    """The subcommand, every failure of the user's input turned into one line and exit 2.
+
+    Warnings raised on the way (numpy overflow at an extreme parameter value, say) are held
+    back: shown after a command that succeeds, dropped when it fails with its one-line error.
+    """
+    import warnings
+
+    with warnings.catch_warnings(record=True) as held:
+        warnings.simplefilter("default")
+        rc = _run_guarded(args)
+    if rc == 0:
+        for w in held:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return rc
+
+
+def _run_guarded(args) -> int:
     from flutter_env.io import output_error
 
     try:

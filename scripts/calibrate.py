@@ -47,7 +47,7 @@ stiffness on the shaft with the shaft free) at the linear flutter speed: negativ
 fin alone in the gap is statically divergent and snaps onto a contact face.
 
 The committed planform ``PLANFORM_V1`` is the best of the search; the default run re-solves
-the linear targets on it (what tests/test_calibration.py re-runs) and prints the
+the linear targets on it (what tests/model/test_calibration.py re-runs) and prints the
 nonlinear scores as a check.
 
 Run:  python scripts/calibrate.py                  (calibrate v1, print the checks, write the file)

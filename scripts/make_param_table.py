@@ -1,7 +1,7 @@
 """Write docs/parameters.md: every parameter with value, unit, meaning and source.
 
 The table is generated from the dataclass metadata, so it cannot drift from the code
-(tests/test_docs.py checks that the committed file is current).
+(tests/cli/test_docs.py checks that the committed file is current).
 Run:  python scripts/make_param_table.py
 """
 

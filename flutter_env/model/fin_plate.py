@@ -139,7 +139,7 @@ class PlateFinParams:
         7,
         "-",
         "Rayleigh-Ritz polynomial order",
-        "chosen: frequencies converged to < 0.1 % (tests/test_fin_plate.py)",
+        "chosen: frequencies converged to < 0.1 % (tests/model/test_fin_plate.py)",
     )
     thickness_ratio: float = param(
         0.03,

@@ -12,7 +12,7 @@ coefficients ``(σ0, 0, σ2, F_c, F_c, V_s)``; the simulators, their exact expon
 bristle update (:func:`flutter_env.model.friction.bristle_solution`) and the envs
 take it unchanged. ``σ1``, ``F_s`` and ``V_s`` of the friction parameters are ignored.
 
-Closed forms (tests/test_friction_dahl.py): steady sliding ``T_f = F_c sgn(v) + σ2 v``
+Closed forms (tests/model/test_friction_dahl.py): steady sliding ``T_f = F_c sgn(v) + σ2 v``
 whatever ``|v|``; pre-sliding stiffness ``σ0``; with ``v`` frozen over ``h``,
 ``z⁺ = z_ss + (z - z_ss) e^{-σ0|v|h/F_c}``, ``z_ss = sgn(v) F_c/σ0``.
 

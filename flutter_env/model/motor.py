@@ -17,7 +17,7 @@ resistive drop that a steady current ``i_max`` needs), see :func:`voltage_bounds
 Table 3 prints ``K_m = 0.0238 N·m/A`` and ``C_e = 0.034 V·s/rad``; in SI units an
 ideal DC machine has ``K_m = C_e``, so the printed pair converts
 ``(K_m - C_e) i ω0`` of power that no element accounts for (a loss while motoring).
-The values are kept as printed; tests/test_energy.py accounts for the term.
+The values are kept as printed; tests/model/test_energy.py accounts for the term.
 """
 
 from __future__ import annotations

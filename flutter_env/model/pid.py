@@ -32,7 +32,7 @@ class PIDParams:
                          "chosen: 320 Hz filter corner, between the 55 Hz flutter and the 1 kHz sensor")
     t_aw: float = param(0.3, "s", "anti-windup tracking time constant T_t",
                         "chosen: half the integral time K_p/K_i = 0.64 s; a saturating 5 deg step then "
-                        "overshoots 1.2 % and settles within 0.5 % in 0.2 s (tests/test_reference.py)")
+                        "overshoots 1.2 % and settles within 0.5 % in 0.2 s (tests/sim/test_reference.py)")
 
     def __post_init__(self) -> None:
         check_positive("pid.kp", self.kp)

@@ -41,7 +41,7 @@ One substep ``h`` (default :data:`DEFAULT_SUBSTEP`)::
   (~280 kB each for ``K = 8``: 2 regimes × 3 saturation modes × 9 levels); a new speed
   costs ~1.5 ms, a cached one nothing.
 
-Accuracy at the default step (tests/test_fast_integrator.py, reference Radau rtol 1e-9;
+Accuracy at the default step (tests/sim/test_fast_integrator.py, reference Radau rtol 1e-9;
 relative differences of the oscillation amplitude / frequency of the last 0.25 s of
 0.5 s runs): linear below/above flutter ~1e-8; freeplay LCO at δ0 = 0.5, 1, 2° ~1e-7;
 freeplay with nominal friction, σ0 ×0.1, Fc ×10 ≤ 5e-4 / 1e-4 (second order: ÷4 at
@@ -170,7 +170,7 @@ def trajectory_params(system: FinActuatorSystem, *, freeplay=None, friction: dic
 
 # ----------------------------------------------------------------------------- automatic refinement
 #: Largest ``ω_b τ`` of a piece ``τ`` (``ω_b = √(σ0/J)``, the bristle-spring frequency of the
-#: fin) taken without refinement. Measured at σ0 = 6.5e4, 0.9 V_f (tests/test_table4_accuracy.py):
+#: fin) taken without refinement. Measured at σ0 = 6.5e4, 0.9 V_f (tests/sim/test_table4_accuracy.py):
 #: max|Δδ|/max|δ| 17 % at ω_b τ = 0.62, 3.2 % at 0.16, 0.8 % at 0.078, 0.23 % at 0.039;
 #: the nominal sheet (σ0 = 300) has 0.042 at the default substep.
 REFINE_OMEGA_TAU = 0.05

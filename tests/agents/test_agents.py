@@ -184,7 +184,7 @@ def test_onset_and_target_rules():
 def test_protocol_is_documented_and_versioned():
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "agents" / "protocol.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "agents" / "protocol.md").read_text()
     assert f"v{PROTOCOL_VERSION}" in text
     p = Protocol()
     for v in p.speeds:
@@ -255,7 +255,7 @@ def test_committed_ppo_policy_loads_and_runs():
 
     from agents.controllers import SB3Policy, load_run
 
-    run = Path(__file__).resolve().parents[1] / "agents" / "data" / "runs" / "ppo_light_friction_s0"
+    run = Path(__file__).resolve().parents[2] / "agents" / "data" / "runs" / "ppo_light_friction_s0"
     pol = load_run(run)
     assert isinstance(pol, SB3Policy) and pol.env_overrides["frame_stack"] == 3
     p = reduced_protocol(speeds=(700.0,), duration=0.6)

@@ -20,7 +20,7 @@ pytest.importorskip("stable_baselines3")
 from agents.controllers import load_run, load_vecnormalize_stats  # noqa: E402
 from agents.runfiles import RunFolderError, member  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RUN = ROOT / "agents" / "data" / "runs" / "ppo_light_friction_s0"
 
 

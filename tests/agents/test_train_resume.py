@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 import train  # noqa: E402
 from agents.runstate import RunLock, save_checkpoint  # noqa: E402
-from tests.test_train import FAST, PPO_FAST  # noqa: E402
+from tests.agents.test_train import FAST, PPO_FAST  # noqa: E402
 
 BASE = [*FAST, *PPO_FAST, "--no-evaluate"]  # rollouts of 32 steps × 4 envs = 128
 

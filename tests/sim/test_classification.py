@@ -155,7 +155,7 @@ def test_diverged_simulate_prints_standard_json(capsys):
 
 
 def test_every_json_writer_goes_through_strict_json():
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     files = [root / "train.py", *(root / "flutter_env").rglob("*.py"), *(root / "agents").rglob("*.py")]
     offenders = [str(f.relative_to(root)) for f in files
                  if f.name != "strict_json.py" and "json.dump" in f.read_text()]

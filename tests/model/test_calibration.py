@@ -14,7 +14,7 @@ from flutter_env.analysis.servo import freeplay_robustness, loop_metrics
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.parameters import CALIBRATION_FILE, _calibration
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _script(name):

@@ -15,9 +15,9 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from flutter_env.envs import env_settings, scenario_config
 from flutter_env.envs.rewards import RewardShaping, shaped_reward
 from flutter_env.errors import ParameterError
-from tests.test_vector_api import assert_info_equal
+from tests.envs.test_vector_api import assert_info_equal
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BENCH = "flutter_env/FinFlutter-Benchmark-v0"
 
 

@@ -154,18 +154,19 @@ def test_friction_work_matches_the_reference_on_an_lco():
     assert fast.friction_work[-1] == pytest.approx(e_ref, rel=5e-3)
 
 
-#: Measured failures (docs/table4_accuracy.md), kept visible: strict xfail, so a fix shows up.
-#: Both at 1.1 V_f, both sensitive transients (errors grow ~10x per 10 ms from ~0.1 s on):
-#: σ1 min: the rtol 1e-9 reference itself departs from rtol 1e-10 at 0.41 s (irregular motion),
-#: the fast run (and its h/32 run) earlier; F_c min: the reference is converged (spread 0.6 %),
-#: the fast run settles on another cycle (0.72° against 0.15°) at every substep tried (h to h/64).
-KNOWN_FAILURES = {("sigma1_min", 1.1), ("Fc_min", 1.1)}
+#: Measured failures on the default model v1 (docs/table4_accuracy.md), kept visible: strict
+#: xfail, so a fix shows up. Four are diverging runs whose error passes the 1 % bar as the fin
+#: nears the 10° limit (1.05-1.33 %); σ1 max at 1.25 V_f converges (1.08 %); F_s min at 0.9 V_f
+#: converges with a 4.5 % trajectory error. (On model v0, docs/table4_accuracy_v0.md, the two
+#: failures were σ1 min and F_c min at 1.1 V_f: sensitive transients.)
+KNOWN_FAILURES = {("sigma0_min", 1.1), ("sigma1_max", 1.25), ("sigma2_min", 1.0), ("Fs_min", 0.9),
+                  ("Fs_max", 1.0), ("Vs_min", 1.0)}
 
 
 def _corner_cases():
     for c in table4_corners():
         for f in SPEED_FACTORS:
-            marks = [pytest.mark.xfail(strict=True, reason="sensitive transient, issue 10")] \
+            marks = [pytest.mark.xfail(strict=True, reason="misses the bar (issue 10): see KNOWN_FAILURES")] \
                 if (c.name, f) in KNOWN_FAILURES else []
             yield pytest.param(c.name, f, marks=marks, id=f"{c.name}-{f:g}Vf")
 

@@ -116,7 +116,7 @@ def test_orphaned_temporaries_are_removed(tmp_path):
 def test_broken_pipe_is_quiet():
     """``flutter-env config | head -1``: no traceback when the reader closes the pipe."""
     cmd = f"{sys.executable} -m flutter_env config | head -1"
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     r = subprocess.run(["bash", "-o", "pipefail", "-c", cmd], capture_output=True, text=True, env=env,
                        timeout=120)
     assert "Traceback" not in r.stderr and "BrokenPipe" not in r.stderr, r.stderr

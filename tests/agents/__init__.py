@@ -1,0 +1,1 @@
+"""Tests of flutter_env/agents (see tests/conftest.py for the shared fixtures)."""
