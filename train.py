@@ -41,7 +41,6 @@ import argparse
 import ast
 import copy
 import inspect
-import math
 import os
 import shlex
 import sys
@@ -53,7 +52,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.runfiles import RunFolderError, activation
+from agents.resume import resume_model
+from agents.runfiles import activation
 from agents.training import make_callbacks, planned_timesteps, save_model_files, warm_up_kernels
 from flutter_env.errors import OutputError, ParameterError
 
@@ -212,7 +212,7 @@ def _resolve(args: Args, raw: dict) -> dict:
             **raw.get("evaluation", {}),
         },
         "budget": raw.get("budget", {}),
-        "reward_shaping": raw.get("reward_shaping", {}),
+        "reward_shaping": raw.get("reward_shaping", {}),  # pre-0.13 form: see legacy_shaping
         "source_config": str(args.config),
     }
     if args.seed is not None:
@@ -227,7 +227,7 @@ def _resolve(args: Args, raw: dict) -> dict:
     for item in args.set:
         k, v = parse_override(item)
         set_dotted(cfg, k, v)
-    return cfg
+    return legacy_shaping(cfg)
 
 
 # ----------------------------------------------------------------------------- building blocks
@@ -271,105 +271,27 @@ def UnshapedReward(venv):  # noqa: N802 — lazy SB3 import
     return _UnshapedReward(venv)
 
 
-def shaped(venv, cfg: dict):
-    """Wrap ``venv`` with the config's ``reward_shaping`` (none when absent or ``mode: none``).
+def legacy_shaping(cfg: dict) -> dict:
+    """``cfg`` with a pre-0.13 ``reward_shaping`` section moved into the env's own ``shaping``.
 
-    The pre-0.13 form of the configs (``configs/ppo_light_friction_legacy.yaml``); the current
-    ones use ``flutter_env/FinFlutter-Benchmark-v0``, whose env shapes its own reward
-    (``flutter_env.envs.rewards.RewardShaping``, the same arithmetic, bit for bit).
+    The configs of version 0.1 (``configs/ppo_light_friction_legacy.yaml``, and the
+    config.yaml of their run folders) shaped the reward with a wrapper of train.py; the env
+    now shapes it itself (:class:`flutter_env.envs.rewards.RewardShaping`, the same fields and
+    the same arithmetic, bit for bit: tests/envs/test_benchmark_task.py), so the section
+    becomes ``env_kwargs.shaping``. An id that already shapes its reward refuses a second one.
     """
-    sh = cfg.get("reward_shaping") or {}
-    mode = sh.get("mode", "none")
-    if mode == "none":
-        return venv
-    if mode not in ("log", "clip", "bounded"):
+    sh = dict(cfg.pop("reward_shaping", None) or {})
+    if sh.get("mode", "none") == "none":
+        return cfg
+    from flutter_env.envs import scenario_config
+
+    if scenario_config(cfg["env_id"], **cfg["env_kwargs"]).shaping.mode != "none":
         raise SystemExit(
-            f"train.py: error: reward_shaping.mode must be none, bounded, log or clip (got {mode!r})"
+            f"train.py: error: {cfg['env_id']} already shapes its reward; "
+            "drop the config's reward_shaping section"
         )
-    from flutter_env.envs import observation, scenario_config
-
-    ecfg = scenario_config(cfg["env_id"], **cfg["env_kwargs"])
-    if ecfg.shaping.mode != "none":
-        raise SystemExit(
-            f"train.py: error: {cfg['env_id']} already shapes its reward "
-            f"(shaping.mode = {ecfg.shaping.mode}); drop the config's reward_shaping section"
-        )
-    # newest frame's fin rate in the raw observation, and its scale [rad/s per unit]
-    rate_col = observation.column("fin_rate", ecfg.frame_stack)
-    rate_unit = observation.rate_unit(ecfg.obs_angle_deg)
-    rate_ref = (
-        math.radians(float(sh.get("fin_rate_ref_deg", 0.2)))
-        * 2
-        * math.pi
-        * float(sh.get("fin_rate_ref_hz", 55.0))
-    )
-    return ShapedCost(
-        venv,
-        mode,
-        float(sh.get("clip", 25.0)),
-        float(sh.get("divergence_step_cost", 0.0)),
-        ecfg.n_steps,
-        float(sh.get("fin_rate_weight", 0.0)),
-        rate_col,
-        rate_unit / rate_ref,
-    )
-
-
-def ShapedCost(
-    venv,
-    mode: str,
-    clip: float,
-    div_cost: float,
-    n_steps: int,  # noqa: N802 — lazy SB3 import
-    rate_weight: float = 0.0,
-    rate_col: int = 3,
-    rate_scale: float = 1.0,
-):
-    """Training-only reward transform (the env's own reward stays in the VecMonitor logs underneath).
-
-    Per step, with ``c = -r`` the env's cost: ``bounded`` gives ``1 / (1 + c)`` in (0, 1] (a
-    reward for every step alive, 1 at perfect rest: divergence forfeits the rest of the
-    episode, no penalty spike); ``log`` gives ``-log(1 + c)``, ``clip`` gives ``-min(c, clip)``,
-    and then an episode that diverges is charged ``divergence_step_cost`` for every step it
-    had left, as if it sat at the divergence limit to the end. All three keep the order
-    rest < bounded LCO < divergence.
-
-    ``fin_rate_weight`` adds ``w·(δ̇/δ̇_ref)²`` to the cost (``δ̇`` the observed fin rate,
-    ``δ̇_ref`` a ``fin_rate_ref_deg`` oscillation at ``fin_rate_ref_hz``): a cost on fin
-    *motion*, which unlike the env's angle term does not prefer a small oscillation about
-    zero to rest against one side of the freeplay (the PID's integrator holds the fork
-    at the command, so the resting fin sits at ±e).
-    """
-    from stable_baselines3.common.vec_env import VecEnvWrapper
-
-    class _ShapedCost(VecEnvWrapper):
-        def __init__(self, venv):
-            super().__init__(venv)
-            self.k = np.zeros(venv.num_envs, np.int64)
-
-        def reset(self):
-            self.k[:] = 0
-            return self.venv.reset()
-
-        def step_wait(self):
-            obs, rew, done, infos = self.venv.step_wait()
-            self.k += 1
-            c = np.maximum(-np.asarray(rew, dtype=np.float64), 0.0)
-            if rate_weight:
-                c = c + rate_weight * (np.asarray(obs, dtype=np.float64)[:, rate_col] * rate_scale) ** 2
-            if mode == "bounded":
-                r = 1.0 / (1.0 + c)
-                r[done & ~np.array([bool(inf.get("TimeLimit.truncated", False)) for inf in infos])] = 0.0
-                self.k[done] = 0
-                return obs, r.astype(np.float32), done, infos
-            r = -np.log1p(c) if mode == "log" else -np.minimum(c, clip)
-            for i in np.flatnonzero(done):
-                if not infos[i].get("TimeLimit.truncated", False):  # diverged
-                    r[i] = -div_cost * (n_steps - self.k[i] + 1)
-            self.k[done] = 0
-            return obs, r.astype(np.float32), done, infos
-
-    return _ShapedCost(venv)
+    cfg["env_kwargs"] = {**cfg["env_kwargs"], "shaping": sh}
+    return cfg
 
 
 def algo_class(algo: str):
@@ -432,7 +354,7 @@ def _resume_config(args: Args, run_dir: Path) -> dict:
         set_dotted(cfg, k, v)
     if args.eval_protocol is not None:
         cfg["evaluation"]["protocol"] = args.eval_protocol
-    return cfg
+    return legacy_shaping(cfg)
 
 
 def _custom_objects(cfg: dict) -> dict:
@@ -440,73 +362,6 @@ def _custom_objects(cfg: dict) -> dict:
     across versions, and a run folder is data, not code)."""
     hp = build_hyperparams(cfg)
     return {k: hp[k] for k in ("learning_rate", "clip_range", "action_noise") if k in hp}
-
-
-def _load_checkpoint(cls, cfg: dict, entry: dict, ck: Path, venv, args: Args):
-    """``(model, venv)`` from one checkpoint entry; RunFolderError when a file is damaged."""
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from agents.runfiles import (
-        apply_vecnormalize_stats,
-        load_replay_buffer,
-        load_sb3_zip,
-        member,
-        read_vecnormalize_stats,
-    )
-
-    if "vecnormalize" in entry:
-        path = member(ck, entry["vecnormalize"])
-        if path.suffix == ".pkl":  # runs of older versions
-            if not args.allow_pickle:
-                raise RunFolderError(f"{path} is a pickle; resume with --allow-pickle if you trust this run")
-            venv = VecNormalize.load(str(path), venv)
-        else:
-            norm = cfg["normalize"] or {}
-            venv = VecNormalize(venv, gamma=float(cfg["hyperparams"].get("gamma", 0.99)), **norm)
-            apply_vecnormalize_stats(venv, read_vecnormalize_stats(path))
-        venv.training = True
-    model = load_sb3_zip(
-        member(ck, entry["model"]),
-        cfg,
-        env=venv,
-        device=args.device,
-        allow_pickle=args.allow_pickle,
-        custom_objects=_custom_objects(cfg),
-        tensorboard_log=str(ck.parent / "tb"),
-    )
-    if "replay_buffer" in entry and getattr(model, "replay_buffer", None) is not None:
-        path = member(ck, entry["replay_buffer"])
-        if path.suffix == ".pkl":
-            if not args.allow_pickle:
-                raise RunFolderError(f"{path} is a pickle; resume with --allow-pickle if you trust this run")
-            model.load_replay_buffer(str(path))
-        elif path.is_file():
-            load_replay_buffer(model.replay_buffer, path)
-    return model, venv
-
-
-def resume_model(cls, cfg: dict, run_dir: Path, venv, args: Args):
-    """The newest intact checkpoint of the run (falling back along the history): ``(model, venv)``."""
-    from agents.runstate import checkpoint_candidates
-
-    ck = run_dir / "checkpoints"
-    failures = []
-    for entry in checkpoint_candidates(ck):
-        try:
-            model, venv_out = _load_checkpoint(cls, cfg, entry, ck, venv, args)
-        except Exception as exc:  # noqa: BLE001 — damaged: RunFolderError, or a corrupt pickle (opt-in)
-            print(
-                f"train.py: checkpoint at {entry['timesteps']} steps is damaged ({exc}); trying an older one",
-                file=sys.stderr,
-            )
-            failures.append(f"{entry['timesteps']}: {exc}")
-            continue
-        print(f"resuming {run_dir} from {entry['timesteps']} steps", file=sys.stderr)
-        return model, venv_out
-    raise SystemExit(
-        f"train.py: error: no intact checkpoint in {ck} to resume from"
-        + (f" ({'; '.join(failures)})" if failures else "")
-    )
 
 
 def _new_model(cls, cfg: dict, venv, args: Args, run_dir: Path):
@@ -586,20 +441,12 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
     cls = algo_class(cfg["algo"])
     n_resume = len(list((run_dir / "monitor").glob("train*.monitor.csv"))) if resume else 0
     tag = f"_resume{n_resume}" if n_resume else ""
-    venv = shaped(make_env(cfg, n_envs, seed + 1000 * n_resume, run_dir, f"train{tag}"), cfg)
-    eval_env = shaped(
-        make_env(
-            cfg,
-            max(min(int(cfg["eval"]["n_episodes"]), 64), 1),
-            int(cfg["eval"]["seed"]),
-            run_dir,
-            f"eval{tag}",
-            score_unshaped=True,
-        ),
-        cfg,
-    )
+    venv = make_env(cfg, n_envs, seed + 1000 * n_resume, run_dir, f"train{tag}")
+    eval_env = make_env(cfg, max(min(int(cfg["eval"]["n_episodes"]), 64), 1), int(cfg["eval"]["seed"]),
+                        run_dir, f"eval{tag}", score_unshaped=True)
     model = (
-        resume_model(cls, cfg, run_dir, venv, args)[0]
+        resume_model(cfg, run_dir, venv, device=args.device, allow_pickle=args.allow_pickle,
+                     custom_objects=_custom_objects(cfg))[0]
         if resume
         else _new_model(cls, cfg, venv, args, run_dir)
     )

@@ -21,6 +21,103 @@ ROOT = Path(__file__).resolve().parents[2]
 BENCH = "flutter_env/FinFlutter-Benchmark-v0"
 
 
+def _legacy_shaped(venv, cfg: dict):
+    """The oracle: version 0.1's train.py wrapper (``ShapedCost``), frozen here as it was, which
+    ``flutter_env/FinFlutter-Benchmark-v0`` must reproduce bit for bit."""
+    sh = cfg.get("reward_shaping") or {}
+    mode = sh.get("mode", "none")
+    if mode == "none":
+        return venv
+    if mode not in ("log", "clip", "bounded"):
+        raise SystemExit(
+            f"train.py: error: reward_shaping.mode must be none, bounded, log or clip (got {mode!r})"
+        )
+    from flutter_env.envs import observation, scenario_config
+
+    ecfg = scenario_config(cfg["env_id"], **cfg["env_kwargs"])
+    if ecfg.shaping.mode != "none":
+        raise SystemExit(
+            f"train.py: error: {cfg['env_id']} already shapes its reward "
+            f"(shaping.mode = {ecfg.shaping.mode}); drop the config's reward_shaping section"
+        )
+    # newest frame's fin rate in the raw observation, and its scale [rad/s per unit]
+    rate_col = observation.column("fin_rate", ecfg.frame_stack)
+    rate_unit = observation.rate_unit(ecfg.obs_angle_deg)
+    rate_ref = (
+        math.radians(float(sh.get("fin_rate_ref_deg", 0.2)))
+        * 2
+        * math.pi
+        * float(sh.get("fin_rate_ref_hz", 55.0))
+    )
+    return _LegacyShapedCost(
+        venv,
+        mode,
+        float(sh.get("clip", 25.0)),
+        float(sh.get("divergence_step_cost", 0.0)),
+        ecfg.n_steps,
+        float(sh.get("fin_rate_weight", 0.0)),
+        rate_col,
+        rate_unit / rate_ref,
+    )
+
+
+def _LegacyShapedCost(  # noqa: N802 (the v0.1 name)
+    venv,
+    mode: str,
+    clip: float,
+    div_cost: float,
+    n_steps: int,
+    rate_weight: float = 0.0,
+    rate_col: int = 3,
+    rate_scale: float = 1.0,
+):
+    """Training-only reward transform (the env's own reward stays in the VecMonitor logs underneath).
+
+    Per step, with ``c = -r`` the env's cost: ``bounded`` gives ``1 / (1 + c)`` in (0, 1] (a
+    reward for every step alive, 1 at perfect rest: divergence forfeits the rest of the
+    episode, no penalty spike); ``log`` gives ``-log(1 + c)``, ``clip`` gives ``-min(c, clip)``,
+    and then an episode that diverges is charged ``divergence_step_cost`` for every step it
+    had left, as if it sat at the divergence limit to the end. All three keep the order
+    rest < bounded LCO < divergence.
+
+    ``fin_rate_weight`` adds ``w·(δ̇/δ̇_ref)²`` to the cost (``δ̇`` the observed fin rate,
+    ``δ̇_ref`` a ``fin_rate_ref_deg`` oscillation at ``fin_rate_ref_hz``): a cost on fin
+    *motion*, which unlike the env's angle term does not prefer a small oscillation about
+    zero to rest against one side of the freeplay (the PID's integrator holds the fork
+    at the command, so the resting fin sits at ±e).
+    """
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class _ShapedCost(VecEnvWrapper):
+        def __init__(self, venv):
+            super().__init__(venv)
+            self.k = np.zeros(venv.num_envs, np.int64)
+
+        def reset(self):
+            self.k[:] = 0
+            return self.venv.reset()
+
+        def step_wait(self):
+            obs, rew, done, infos = self.venv.step_wait()
+            self.k += 1
+            c = np.maximum(-np.asarray(rew, dtype=np.float64), 0.0)
+            if rate_weight:
+                c = c + rate_weight * (np.asarray(obs, dtype=np.float64)[:, rate_col] * rate_scale) ** 2
+            if mode == "bounded":
+                r = 1.0 / (1.0 + c)
+                r[done & ~np.array([bool(inf.get("TimeLimit.truncated", False)) for inf in infos])] = 0.0
+                self.k[done] = 0
+                return obs, r.astype(np.float32), done, infos
+            r = -np.log1p(c) if mode == "log" else -np.minimum(c, clip)
+            for i in np.flatnonzero(done):
+                if not infos[i].get("TimeLimit.truncated", False):  # diverged
+                    r[i] = -div_cost * (n_steps - self.k[i] + 1)
+            self.k[done] = 0
+            return obs, r.astype(np.float32), done, infos
+
+    return _ShapedCost(venv)
+
+
 def test_legacy_config_and_benchmark_id_train_on_identical_rewards():
     """configs/ppo_light_friction_legacy.yaml (LightFriction-v0 + env_kwargs + train.py's ShapedCost)
     and the Benchmark id give the same observations, rewards and dones, bit for bit."""
@@ -33,7 +130,7 @@ def test_legacy_config_and_benchmark_id_train_on_identical_rewards():
     short = {"episode_duration": 0.03}
     cfg = {"env_id": raw["env_id"], "env_kwargs": {**raw["env_kwargs"], **short},
            "reward_shaping": raw["reward_shaping"]}
-    old = train.shaped(SB3VecEnv(cfg["env_id"], 8, **cfg["env_kwargs"]), cfg)
+    old = _legacy_shaped(SB3VecEnv(cfg["env_id"], 8, **cfg["env_kwargs"]), cfg)
     new = SB3VecEnv(BENCH, 8, **short)
     old.seed(5)
     new.seed(5)
@@ -61,7 +158,9 @@ def test_legacy_config_and_benchmark_id_train_on_identical_rewards():
         assert [i.get("episode", {}).get("r") for i in i1] == [i.get("episode", {}).get("r") for i in i2]
     assert "episode" in i1[0] or ev_old.episode_count > 0
     with pytest.raises(SystemExit, match="already shapes"):  # no double shaping
-        train.shaped(new, {"env_id": BENCH, "env_kwargs": {}, "reward_shaping": raw["reward_shaping"]})
+        train.legacy_shaping({"env_id": BENCH, "env_kwargs": {}, "reward_shaping": raw["reward_shaping"]})
+    moved = train.legacy_shaping(dict(cfg))  # the legacy section becomes the env's own shaping
+    assert moved["env_kwargs"]["shaping"] == raw["reward_shaping"] and "reward_shaping" not in moved
 
 
 def test_benchmark_configs_name_the_id_with_no_transform():
