@@ -97,7 +97,7 @@ env_kwargs:
     freeplay_deg: {dist: uniform, low: 0.1, high: 0.5}
     guidance: {dist: choice, values: [hold, hold, hold, steps]}
 
-reward_shaping:             # training only (train.py ShapedCost); VecMonitor logs the env's own reward
+reward_shaping:             # training only; train.py moves it into env_kwargs.shaping (the env shapes it)
   mode: bounded             # per step 1/(1 + cost) in (0, 1]: divergence forfeits the rest of the episode
   fin_rate_weight: 1.0      # + (δ̇/δ̇_ref)² in the cost, δ̇_ref = a 0.2° oscillation at 55 Hz
   fin_rate_ref_deg: 0.2
