@@ -8,6 +8,8 @@ returns a flat dict; every field and its unit:
 
 Case and accuracy settings
     ``schema`` (-): ``flutter_env.bench/1``.
+    ``model`` (-): the model preset the integrator is timed on (``v0``, fixed so that figures
+    compare across versions; the env figures use ``FinFlutter-LightFriction-v0``, the same model).
     ``speed_m_s`` (m/s): flight speed of the single-trajectory and reference runs.
     ``freeplay_deg`` (deg), ``delta0_deg`` (deg): freeplay half-width, release angle.
     ``friction`` (-): LuGre parameter set (``nominal`` = Table 3).
@@ -101,20 +103,27 @@ def find_lco_speed(system, delta0: float, speeds: np.ndarray, duration: float = 
     return None
 
 
+#: Model preset of the integrator benchmark (kept fixed so figures compare across versions).
+BENCH_MODEL = "v0"
+
+
 def run_bench(quick: bool = False) -> dict:
     """Run the benchmark (a few seconds with ``quick``, about a minute without); see the module doc."""
     import numba
 
+    from flutter_env.config import apply_preset
     from flutter_env.model.assembly import FinActuatorSystem
     from flutter_env.model.parameters import default_params
     from flutter_env.sim.fast import DEFAULT_LEVELS, DEFAULT_SUBSTEP
 
-    system = FinActuatorSystem(default_params())
+    # model v0 (BENCH_MODEL): the published figures were measured on it, and its nominal-sheet
+    # LCO (770-1000 m/s) is a sustained cycle of moderate amplitude, the integrator's hard case
+    system = FinActuatorSystem(apply_preset(default_params(), BENCH_MODEL))
     h, levels, dt = DEFAULT_SUBSTEP, DEFAULT_LEVELS, 1e-3
     delta0 = math.radians(0.5)
     speed = find_lco_speed(system, delta0, np.arange(770.0, 1001.0, 10.0)) or 864.0
-    out: dict = {"schema": SCHEMA, "speed_m_s": speed, "freeplay_deg": math.degrees(system.e),
-                 "delta0_deg": math.degrees(delta0),
+    out: dict = {"schema": SCHEMA, "model": BENCH_MODEL, "speed_m_s": speed,
+                 "freeplay_deg": math.degrees(system.e), "delta0_deg": math.degrees(delta0),
                  "friction": "nominal" if system.friction_on else "none", "substep_s": h, "levels": levels,
                  "control_dt_s": dt, "threads": int(numba.get_num_threads()),
                  "load_average_1min": float(os.getloadavg()[0]) if hasattr(os, "getloadavg") else None}
