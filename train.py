@@ -212,7 +212,7 @@ def _resolve(args: Args, raw: dict) -> dict:
             **raw.get("evaluation", {}),
         },
         "budget": raw.get("budget", {}),
-        "reward_shaping": raw.get("reward_shaping", {}),  # pre-0.13 form: see legacy_shaping
+        "reward_shaping": raw.get("reward_shaping", {}),  # pre-0.2 form: see legacy_shaping
         "source_config": str(args.config),
     }
     if args.seed is not None:
@@ -237,7 +237,7 @@ def make_env(cfg: dict, n_envs: int, seed: int, run_dir: Path | None = None, mon
 
     ``score_unshaped`` (the evaluation env): VecMonitor, hence ``evaluate_policy`` and the
     best-model choice, sums the env's weighted reward (``info["reward_unshaped"]`` of a shaped
-    env such as the benchmark id), as runs of the pre-0.13 configs did (their transform sat
+    env such as the benchmark id), as runs of the pre-0.2 configs did (their transform sat
     above the VecMonitor), so that the same config picks the same best model.
     """
     from stable_baselines3.common.vec_env import VecMonitor
@@ -272,7 +272,7 @@ def UnshapedReward(venv):  # noqa: N802 — lazy SB3 import
 
 
 def legacy_shaping(cfg: dict) -> dict:
-    """``cfg`` with a pre-0.13 ``reward_shaping`` section moved into the env's own ``shaping``.
+    """``cfg`` with a pre-0.2 ``reward_shaping`` section moved into the env's own ``shaping``.
 
     The configs of version 0.1 (``configs/ppo_light_friction_legacy.yaml``, and the
     config.yaml of their run folders) shaped the reward with a wrapper of train.py; the env

@@ -1,4 +1,4 @@
-# PPO on the light friction-sheet scenario, in the form used before 0.13 (kept so that runs made
+# PPO on the light friction-sheet scenario, in the form used before 0.2 (kept so that runs made
 # with it resume and reproduce): the task written out as env_kwargs on FinFlutter-LightFriction-v0
 # plus train.py's `reward_shaping` transform. configs/ppo_light_friction.yaml is the same run on the
 # registered id flutter_env/FinFlutter-Benchmark-v0 (same observations and rewards, bit for bit).

@@ -36,14 +36,14 @@ env_kwargs: {}              # the task is the id (flutter_env/envs/benchmark.py)
                             # 0.2 deg units, 0.005 deg noise), +-28 V action, the bounded shaped reward with
                             # its fin-rate term, speeds 600-1050 m/s. Any FinFlutterConfig field set here
                             # overrides the id's (e.g. --set env_kwargs.reward.friction=1.0 changes that
-                            # weight only). Before 0.13 these settings were written out here on
+                            # weight only). Before 0.2 these settings were written out here on
                             # FinFlutter-LightFriction-v0, with a `reward_shaping` transform inside
                             # train.py: configs/ppo_light_friction_legacy.yaml keeps that form, and the
                             # two give the same observations and rewards bit for bit
                             # (tests/envs/test_benchmark_task.py).
 
 eval:                       # evaluation during training (deterministic, seeded scenarios), scored by the
-                            # env's weighted reward (info["reward_unshaped"]), as before 0.13
+                            # env's weighted reward (info["reward_unshaped"]), as before 0.2
   freq_steps: 250000
   n_episodes: 32
   seed: 12345

@@ -2,7 +2,7 @@
 
 ``FinFlutter-Benchmark-v0`` is the light friction-sheet task on model v0 (``fin.preset: v0``,
 the model of the leaderboard and of the committed policies) with the observation, action,
-reward and scenario distribution of the main training config (before version 0.13 these
+reward and scenario distribution of the main training config (before version 0.2 these
 were ``configs/ppo_light_friction.yaml``'s ``env_kwargs`` on ``FinFlutter-LightFriction-v0``
 plus a reward transform inside ``train.py``; the shaping now lives in the env,
 :class:`~flutter_env.envs.rewards.RewardShaping`). Any client that makes the id trains the

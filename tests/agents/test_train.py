@@ -81,7 +81,7 @@ def test_configs_resolve(path):
     from flutter_env.envs import scenario_config
 
     ecfg = scenario_config(cfg["env_id"], **cfg["env_kwargs"])  # valid env kwargs
-    assert ecfg.reward.lco == 2 and ecfg.reward.friction == 0.1  # a partial reward override (0.13)
+    assert ecfg.reward.lco == 2 and ecfg.reward.friction == 0.1  # a partial reward override (0.2)
     train.build_hyperparams(cfg)
 
 
@@ -90,7 +90,7 @@ def test_default_config_serves_every_algo():
         cfg = train.resolve_config(train.parse_args(["--algo", algo]))
         from flutter_env.envs import scenario_config
 
-        # since 0.13 the task is the id's (flutter_env/FinFlutter-Benchmark-v0), not env_kwargs
+        # since 0.2 the task is the id's (flutter_env/FinFlutter-Benchmark-v0), not env_kwargs
         assert cfg["algo"] == algo and scenario_config(cfg["env_id"], **cfg["env_kwargs"]).friction == "light"
         train.build_hyperparams(cfg)
     assert str(train.default_run_dir(cfg)) == "runs/ppo_light_friction_td3_s0"
