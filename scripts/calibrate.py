@@ -59,6 +59,15 @@ Run:  python scripts/calibrate.py                  (calibrate v1, print the chec
       python scripts/calibrate.py --model v2       (calibrate the v2 preset, write preset_v2.yaml)
       python scripts/calibrate.py --search coarse  (the planform map; writes nothing)
       python scripts/calibrate.py --search fine    (around the best of the coarse map)
+      python scripts/calibrate.py --fc-map [--model v2]  (row P7: the F_c onset curve at σ1 ×1
+                                                   and ×0.1; writes nothing)
+
+Row P7 (the onset first rising then falling with F_c) is not a fin target: per cycle of shaft
+amplitude A at ω a stuck sheet dissipates π σ1 ω A² (its bristle damper) and a slipping one at
+most σ0 A², so with Table 3's σ0 = 300 N·m/rad and σ1 = 2.5 N·m·s/rad (π σ1 ω / σ0 = 9.1 at the
+paper's 55.1 Hz) the onset rises for as long as a larger F_c makes the sheet stick over more of
+the cycle. ``--fc-map`` measures the curve (3 s releases every 4 m/s, δ0 = 1°, e = 0.2°) with
+the printed σ1 and with σ1 ×0.1, where the ratio is below 1 and the peak moves to F_c ×1.
 """
 
 from __future__ import annotations
@@ -333,6 +342,23 @@ def best_of(rows: list[dict]) -> dict:
                                   r["first_diverged_m_s"] - r["onset_m_s"]["d1"]))
 
 
+#: F_c factors and σ1 factors of ``--fc-map`` (row P7); release speeds [m/s].
+FC_MAP_FACTORS = (0.1, 0.3, 1.0, 3.0, 10.0)
+FC_MAP_SIGMA1 = (1.0, 0.1)
+FC_MAP_SPEEDS = tuple(float(v) for v in np.arange(600.0, 900.1, 4.0))
+
+
+def fc_map(params: SystemParams) -> dict[tuple[float, float], float | None]:
+    """Onset [m/s] (None: none on the grid) for each (σ1 factor, F_c factor), nominal sheet otherwise."""
+    from flutter_env.analysis.studies import Variant, run_study
+
+    keys = list(itertools.product(FC_MAP_SIGMA1, FC_MAP_FACTORS))
+    variants = [Variant(f"sigma1x{s1:g}_Fcx{fc:g}", delta0_deg=1.0, freeplay_deg=0.2, friction=True,
+                        scales=(("sigma1", s1), ("Fc", fc))) for s1, fc in keys]
+    lines = run_study(params, variants, FC_MAP_SPEEDS, duration=RELEASE_S_V2, window=0.5, progress=False)
+    return {k: line["onset_speed_m_s"] for k, line in zip(keys, lines, strict=True)}
+
+
 def write_atomic(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
@@ -346,7 +372,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--search", choices=sorted(SEARCH_GRIDS), help="scan a planform grid (prints the map)")
     ap.add_argument("--model", choices=sorted(MODELS), default="v1",
                     help="which committed fin to calibrate and write (default v1)")
+    ap.add_argument("--fc-map", action="store_true",
+                    help="row P7: the F_c onset curve at σ1 ×1 and ×0.1 on --model (prints; writes nothing)")
     args = ap.parse_args(argv)
+    if args.fc_map:
+        from flutter_env.config import apply_preset
+
+        onsets = fc_map(apply_preset(SystemParams(), args.model))
+        print("| σ1 factor | " + " | ".join(f"F_c ×{f:g}" for f in FC_MAP_FACTORS) + " |")
+        print("|---" * (len(FC_MAP_FACTORS) + 1) + "|")
+        for s1 in FC_MAP_SIGMA1:
+            print(f"| ×{s1:g} | " + " | ".join("–" if onsets[(s1, f)] is None else f"{onsets[(s1, f)]:.0f}"
+                                              for f in FC_MAP_FACTORS) + " |")
+        return 0
     if args.search:
         print(MAP_HEADER)
         rows = search(args.search)

@@ -39,16 +39,17 @@ def state_matrix(system: FinActuatorSystem, V: float, friction: str = "none") ->
     if friction != "stick":
         raise ParameterError(f"friction must be 'none' or 'stick' (got {friction!r})")
     fr = system.params.friction
-    n = A.shape[0]
-    As = np.zeros((n + 1, n + 1))
-    As[:n, :n] = A
+    As = np.array(A)
     iv = system.i_delta_dot
-    # T_bristle = σ0 z + σ1 ż with ż = δ̇ in stick; σ2 is already in A when friction is on
-    As[:n, n] = B[:, IN_TB] * fr.sigma0
-    As[:n, iv] += B[:, IN_TB] * fr.sigma1
+    # In stick ż = δ̇, so z = δ − δ_s with δ_s the angle at which the sheet stuck: T_bristle =
+    # σ0 (δ − δ_s) + σ1 δ̇. δ_s only shifts the equilibrium, so the bristles are a spring σ0 and a
+    # damper σ1 (+ σ2, already in A when the sheet is on) on the shaft. Carrying z as a state
+    # instead adds the conserved z − δ: an exact zero eigenvalue whose rounding reads as a
+    # zero-frequency instability.
+    As[:, system.i_delta] += B[:, IN_TB] * fr.sigma0
+    As[:, iv] += B[:, IN_TB] * fr.sigma1
     if not system.friction_on:
-        As[:n, iv] += B[:, IN_TB] * fr.sigma2
-    As[n, iv] = 1.0
+        As[:, iv] += B[:, IN_TB] * fr.sigma2
     return As
 
 

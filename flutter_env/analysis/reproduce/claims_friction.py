@@ -139,6 +139,31 @@ def _stribeck_why(name: str, fr: dict, vel: float | None) -> str:
                else "raises the friction near v = 0"))
 
 
+def _fc_why(res: dict, fr: dict) -> str:
+    """Why the F_c onset keeps rising up to ×10: the stuck sheet out-dissipates any slipping one.
+
+    Per cycle of shaft amplitude A at ω, a stuck sheet dissipates π σ1 ω A² (its bristle damper);
+    a slipping one (bristle spring σ0 in series with the slip torque F_c) 4 F_c (A − F_c/σ0), at
+    most σ0 A² (at F_c = σ0 A/2). Where π σ1 ω / σ0 > 1, the more of the cycle the sheet sticks
+    (pre-sliding range F_c/σ0 growing with F_c) the more stable the fin, so no interior optimum.
+    """
+    lin = res["linear"]
+    f_hz = lin["eig"].get("flutter_frequency_hz")
+    stick = (lin.get("stick_eig") or {}).get("flutter_speed_m_s")
+    if f_hz is None:
+        return FIN_NOTE
+    ratio = math.pi * fr["sigma1"] * 2 * math.pi * f_hz / fr["sigma0"]
+    pre = [math.degrees(k * fr["Fc"] / fr["sigma0"]) for k in (1, 10)]
+    return (f"per cycle a stuck sheet dissipates π σ1 ω A² (bristle damper), a slipping one at most σ0 A² "
+            f"(4 Fc (A − Fc/σ0), largest at Fc = σ0 A/2): with Table 3's σ0, σ1 the ratio π σ1 ω/σ0 is "
+            f"{ratio:.1f} at the flutter frequency {f_hz:.1f} Hz, so the onset rises as long as a larger Fc "
+            f"makes the sheet stick over more of the cycle (pre-sliding range Fc/σ0 = {pre[0]:.2f}° at ×1, "
+            f"{pre[1]:.2f}° at ×10, release 1°) and levels off near the fully stuck sheet's linear flutter "
+            f"speed, {_fmt_v(stick)} m/s (bristle spring σ0 and damper σ1 + σ2 on the shaft, eigenvalues); "
+            "with σ1 ×0.1 (ratio below 1) the onset peaks at Fc ×1 (docs/model.md); the fin enters only "
+            "through its flutter frequency, which the paper gives")
+
+
 #: P6's "flight speed range of interest" (Sec. 5.4) is not stated; Fig. 20 shows the response of
 #: every LuGre variant against speed, so its range must reach the speed where the last of the other
 #: lines runs away. σ1 ×10 "always converges" if it converges over all of that range.
@@ -250,9 +275,7 @@ def _claims_lugre(res: dict) -> list[Claim]:
     out.append(Claim(
         "P7", "5.4, Fig. 20; Conclusions", "as Fc increases the onset speed first rises then falls; the "
         "amplitude at equal speed increases", f"{onset_txt('Fc')}; {amp_txt('Fc')}", verdict,
-        "-" if verdict == "yes" else _fin(
-            "with three factors a peak needs the ×1 onset above both; the printed Fc > Fs (inverted Stribeck "
-            "curve, docs/model.md) and the fin's cycle set where the sheet sticks"),
+        "-" if verdict == "yes" else _fc_why(res, fr),
         {"onset_m_s": onsets("Fc"), "amplitude_change_pct": a_fc}))
     t_s0 = _trend(onsets("sigma0"), 0.0)
     a_on = [s["amplitude_deg"][s["speeds_m_s"].index(s["onset_speed_m_s"])]

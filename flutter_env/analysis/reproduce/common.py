@@ -104,7 +104,11 @@ def _fric(p: SystemParams, scales: dict[str, float] | None = None,
 
 
 def task_linear(base: SystemParams, n_freq: int, f_band: tuple[float, float]) -> dict:
-    """Linear flutter by eigenvalues and by V–g (Fig. 13); flutter-mode frequency trend."""
+    """Linear flutter by eigenvalues and by V–g (Fig. 13); flutter-mode frequency trend.
+
+    Also the flutter speed with the friction sheet stuck (bristle spring σ0 and damper σ1 + σ2 on
+    the shaft, eigenvalues), the limit the releases approach as F_c grows (row P7).
+    """
     from flutter_env.analysis.dynamic_stiffness import frequency_grid
     from flutter_env.analysis.flutter_eig import eigenvalues, flutter_eig, linear_params
     from flutter_env.analysis.vg import fin_actuator_model, vg_flutter
@@ -121,7 +125,8 @@ def task_linear(base: SystemParams, n_freq: int, f_band: tuple[float, float]) ->
             j = int(np.argmax(osc.real))
             trend.append({"speed_m_s": fp.speed + dv, "frequency_hz": float(abs(osc[j].imag) / (2 * math.pi)),
                           "growth_rate_per_s": float(osc[j].real)})
-    return {"eig": fp.to_dict(), "vg": vg, "flutter_mode_trend": trend}
+    stick = flutter_eig(lin, 0.0, 2000.0, friction="stick")
+    return {"eig": fp.to_dict(), "vg": vg, "flutter_mode_trend": trend, "stick_eig": stick.to_dict()}
 
 
 def task_stiffness(params: SystemParams, n_freq: int, f_band: tuple[float, float], torque: float,

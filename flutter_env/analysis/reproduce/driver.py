@@ -172,6 +172,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, base: SystemParams | Non
         "schema": SCHEMA, "settings": st.to_dict(), "paper": PAPER, "thresholds": THRESHOLDS,
         "linear": {"eig": lin_fd["eig"], "vg": vg.to_dict(),
                    "flutter_mode_trend": lin_fd["flutter_mode_trend"],
+                   "stick_eig": lin_fd["stick_eig"],
                    "time_domain_flutter_m_s": v_td, "time_domain_onset_m_s": lin_line["onset_speed_m_s"],
                    "time_domain_last_converged_m_s": lin_line["last_converged_speed_m_s"],
                    "time_domain_line": lin_line, "fig12_speeds_m_s": pair},
