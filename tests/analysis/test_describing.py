@@ -106,3 +106,25 @@ def test_lugre_df_matches_independent_time_integration():
     N = complex(lugre_df(p, A, w, steps_per_period=4096))
     assert abs(N - ref) < 2e-3 * abs(ref)
     assert abs(complex(lugre_df(p, A, w, steps_per_period=1024)) - N) < 2e-3 * abs(N)  # step converged
+
+
+def _dissipation_per_cycle(p: LuGreParams, amplitude: float, omega: float) -> float:
+    """Energy the sheet takes per cycle of δ = A cos ωt [J]: π A² Im N_f."""
+    return math.pi * amplitude ** 2 * complex(lugre_df(p, amplitude, omega)).imag
+
+
+def test_stuck_sheet_outdissipates_any_slipping_one_with_table3_values():
+    """Row P7's mechanism (docs/model.md): with Table 3's σ0, σ1, at the flutter frequency and a 1°
+    cycle, the dissipation rises with F_c up to the stuck limit π (σ1 + σ2) ω A² (no interior
+    optimum); with σ1 ×0.1 (π σ1 ω/σ0 < 1) it peaks at an interior F_c, as a friction damper does."""
+    p, w, A = LuGreParams(), 2 * math.pi * 55.1, math.radians(1.0)
+    factors = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0)
+    w_printed = [_dissipation_per_cycle(replace(p, Fc=f * p.Fc), A, w) for f in factors]
+    assert all(b > a for a, b in zip(w_printed, w_printed[1:], strict=False)), w_printed
+    stuck = math.pi * (p.sigma1 + p.sigma2) * w * A ** 2
+    assert w_printed[-1] == pytest.approx(stuck, rel=0.03)
+    assert stuck > 9 * p.sigma0 * A ** 2  # a slipping Jenkins element dissipates at most σ0 A²
+    light = replace(p, sigma1=0.1 * p.sigma1)
+    w_light = [_dissipation_per_cycle(replace(light, Fc=f * p.Fc), A, w) for f in factors]
+    peak = int(np.argmax(w_light))
+    assert 0 < peak < len(factors) - 1, w_light
