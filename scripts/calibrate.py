@@ -61,6 +61,8 @@ Run:  python scripts/calibrate.py                  (calibrate v1, print the chec
       python scripts/calibrate.py --search fine    (around the best of the coarse map)
       python scripts/calibrate.py --fc-map [--model v2]  (row P7: the F_c onset curve at σ1 ×1
                                                    and ×0.1; writes nothing)
+      python scripts/calibrate.py --stribeck-map [--model v2]  (rows P4, P5: the F_s and V_s
+                                                   onsets with Table 3's F_c, F_s and swapped)
 
 Row P7 (the onset first rising then falling with F_c) is not a fin target: per cycle of shaft
 amplitude A at ω a stuck sheet dissipates π σ1 ω A² (its bristle damper) and a slipping one at
@@ -68,6 +70,9 @@ most σ0 A², so with Table 3's σ0 = 300 N·m/rad and σ1 = 2.5 N·m·s/rad (π
 paper's 55.1 Hz) the onset rises for as long as a larger F_c makes the sheet stick over more of
 the cycle. ``--fc-map`` measures the curve (3 s releases every 4 m/s, δ0 = 1°, e = 0.2°) with
 the printed σ1 and with σ1 ×0.1, where the ratio is below 1 and the peak moves to F_c ×1.
+Rows P4 and P5 (F_s, V_s) depend on the shape of the Stribeck curve, which Table 3's F_c = 1.2565
+> F_s = 0.774 N·m inverts; ``--stribeck-map`` measures their onsets (2 m/s steps) with the printed
+values and with F_c and F_s swapped (an upright curve), which the paper's P5 direction suggests.
 """
 
 from __future__ import annotations
@@ -359,6 +364,49 @@ def fc_map(params: SystemParams) -> dict[tuple[float, float], float | None]:
     return {k: line["onset_speed_m_s"] for k, line in zip(keys, lines, strict=True)}
 
 
+STRIBECK_MAP_SPEEDS = tuple(float(v) for v in np.arange(600.0, 900.1, 2.0))
+
+
+def stribeck_map(params: SystemParams) -> dict[str, dict[str, float | None]]:
+    """Onsets [m/s] of the nominal sheet and F_s, V_s ×0.1 / ×10, printed and with F_c, F_s swapped."""
+    from flutter_env.analysis.studies import Variant, run_study
+
+    fr = params.friction
+    bases = {"printed": params,
+             "swapped": replace(params, friction=replace(fr, Fc=fr.Fs, Fs=fr.Fc))}
+    variants = [Variant("x1", freeplay_deg=0.2, friction=True)]
+    variants += [Variant(f"{n}x{f:g}", freeplay_deg=0.2, friction=True, scales=((n, f),))
+                 for n in ("Fs", "Vs") for f in (0.1, 10.0)]
+    out = {}
+    for tag, base in bases.items():
+        lines = run_study(base, variants, STRIBECK_MAP_SPEEDS, duration=RELEASE_S_V2, window=0.5,
+                          progress=False)
+        out[tag] = {v.label: line["onset_speed_m_s"] for v, line in zip(variants, lines, strict=True)}
+    return out
+
+
+def _print_friction_map(args) -> None:
+    """The ``--fc-map`` / ``--stribeck-map`` tables (markdown, onsets in m/s)."""
+    from flutter_env.config import apply_preset
+
+    params = apply_preset(SystemParams(), args.model)
+
+    def cell(v):
+        return "–" if v is None else f"{v:.0f}"
+
+    if args.fc_map:
+        onsets = fc_map(params)
+        print("| σ1 factor | " + " | ".join(f"F_c ×{f:g}" for f in FC_MAP_FACTORS) + " |")
+        print("|---" * (len(FC_MAP_FACTORS) + 1) + "|")
+        for s1 in FC_MAP_SIGMA1:
+            print(f"| ×{s1:g} | " + " | ".join(cell(onsets[(s1, f)]) for f in FC_MAP_FACTORS) + " |")
+    if args.stribeck_map:
+        print("| F_c, F_s | F_s ×0.1 / ×1 / ×10 | V_s ×0.1 / ×1 / ×10 |\n|---|---|---|")
+        for tag, on in stribeck_map(params).items():
+            print(f"| {tag} | " + " / ".join(cell(on[k]) for k in ("Fsx0.1", "x1", "Fsx10")) + " | "
+                  + " / ".join(cell(on[k]) for k in ("Vsx0.1", "x1", "Vsx10")) + " |")
+
+
 def write_atomic(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
@@ -374,16 +422,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="which committed fin to calibrate and write (default v1)")
     ap.add_argument("--fc-map", action="store_true",
                     help="row P7: the F_c onset curve at σ1 ×1 and ×0.1 on --model (prints; writes nothing)")
+    ap.add_argument("--stribeck-map", action="store_true",
+                    help="rows P4, P5: F_s and V_s onsets, printed and swapped F_c/F_s (prints only)")
     args = ap.parse_args(argv)
-    if args.fc_map:
-        from flutter_env.config import apply_preset
-
-        onsets = fc_map(apply_preset(SystemParams(), args.model))
-        print("| σ1 factor | " + " | ".join(f"F_c ×{f:g}" for f in FC_MAP_FACTORS) + " |")
-        print("|---" * (len(FC_MAP_FACTORS) + 1) + "|")
-        for s1 in FC_MAP_SIGMA1:
-            print(f"| ×{s1:g} | " + " | ".join("–" if onsets[(s1, f)] is None else f"{onsets[(s1, f)]:.0f}"
-                                              for f in FC_MAP_FACTORS) + " |")
+    if args.fc_map or args.stribeck_map:
+        _print_friction_map(args)
         return 0
     if args.search:
         print(MAP_HEADER)

@@ -124,19 +124,29 @@ def _claims_friction(res: dict) -> list[Claim]:
     return out
 
 
-def _stribeck_why(name: str, fr: dict, vel: float | None) -> str:
+def _stribeck_why(name: str, fr: dict, vel: float | None, ratio: float | None) -> str:
     """Why F_s or V_s act as they do here: the printed F_c > F_s makes the Stribeck curve inverted."""
     inverted = fr["Fc"] > fr["Fs"]
     shape = (f"with the printed Fc = {fr['Fc']:g} {'>' if inverted else '<='} Fs = {fr['Fs']:g} N·m the "
              f"Stribeck curve is {'inverted (friction lowest near v = 0)' if inverted else 'upright'}")
     if name == "Fs":
-        return shape + "; Fs ×10 turns it upright, a change of shape, not only of scale"
+        stick = "" if ratio is None else (
+            f"; a larger Fs also lets the sheet stick over more of the cycle, and a stuck sheet dissipates "
+            f"{ratio:.1f}× the most a slipping one can (row P7), so the onset keeps rising")
+        return shape + "; Fs ×10 turns it upright, a change of shape, not only of scale" + stick
     if vel is None:
         return shape
     return (shape + f"; Vs sets the width of that band: Vs ×0.1, ×1, ×10 = {0.1 * fr['Vs']:g}, {fr['Vs']:g}, "
             f"{10 * fr['Vs']:g} rad/s against the cycle's velocity amplitude Aω ≈ {vel:.1f} rad/s, so ×10 "
-            + ("lowers the friction over a fifth of the cycle (less dissipation, earlier onset)" if inverted
-               else "raises the friction near v = 0"))
+            + ("lowers the friction over a fifth of the cycle (less dissipation, earlier onset); with Fc and "
+               "Fs swapped (an upright curve) the Vs onset rises (docs/model.md, `scripts/calibrate.py "
+               "--stribeck-map`)" if inverted else "raises the friction near v = 0"))
+
+
+def _stick_ratio(res: dict, fr: dict) -> float | None:
+    """π σ1 ω / σ0 at the linear flutter frequency: stuck-sheet over best slipping-sheet dissipation."""
+    f_hz = res["linear"]["eig"].get("flutter_frequency_hz")
+    return None if f_hz is None else math.pi * fr["sigma1"] * 2 * math.pi * f_hz / fr["sigma0"]
 
 
 def _fc_why(res: dict, fr: dict) -> str:
@@ -150,9 +160,9 @@ def _fc_why(res: dict, fr: dict) -> str:
     lin = res["linear"]
     f_hz = lin["eig"].get("flutter_frequency_hz")
     stick = (lin.get("stick_eig") or {}).get("flutter_speed_m_s")
-    if f_hz is None:
+    ratio = _stick_ratio(res, fr)
+    if ratio is None:
         return FIN_NOTE
-    ratio = math.pi * fr["sigma1"] * 2 * math.pi * f_hz / fr["sigma0"]
     pre = [math.degrees(k * fr["Fc"] / fr["sigma0"]) for k in (1, 10)]
     return (f"per cycle a stuck sheet dissipates π σ1 ω A² (bristle damper), a slipping one at most σ0 A² "
             f"(4 Fc (A − Fc/σ0), largest at Fc = σ0 A/2): with Table 3's σ0, σ1 the ratio π σ1 ω/σ0 is "
@@ -238,7 +248,7 @@ def _claims_lugre(res: dict) -> list[Claim]:
         if not good:
             parts.append(f"the onsets differ by at most {_r(d, 0)} m/s on a {step:g} m/s grid")
         if not good or not lit:
-            parts.append(_stribeck_why(name, fr, vel))
+            parts.append(_stribeck_why(name, fr, vel, _stick_ratio(res, fr)))
         out.append(Claim(cid, "5.4, Fig. 20; Conclusions", paper_txt, f"{onset_txt(name)}; {amp_txt(name)}",
                          verdict, "-" if verdict == "yes" else _fin("; ".join(parts)),
                          {"onset_m_s": onsets(name), "amplitude_change_pct": amps(name)}))
