@@ -1,12 +1,22 @@
 """The verdict criteria of `flutter-env reproduce` that read a paper statement as a whole
-(D3/D4: differences only at the start of oscillation; P6: the range of interest of Fig. 20).
+(D3/D4: differences only at the start of oscillation; P6: the range of interest of Fig. 20),
+and the measured reasons of P7 and P9.
 
 Each test builds study lines by hand, so a criterion that stopped measuring what it says
 would fail here without a full reproduction run."""
 
 from __future__ import annotations
 
-from flutter_env.analysis.reproduce.claims_friction import range_of_interest
+import math
+
+import pytest
+
+from flutter_env.analysis.reproduce.claims_friction import (
+    _equal_speed_note,
+    _fc_why,
+    _stick_ratio,
+    range_of_interest,
+)
 from flutter_env.analysis.reproduce.measure import confined_to_start, ordering
 from flutter_env.model.friction import LUGRE_NAMES
 
@@ -72,3 +82,27 @@ def test_range_of_interest_is_the_last_other_runaway():
     assert range_of_interest(st) == 850.0  # σ1 ×10 itself does not count
     st = _studies({"Fcx10": None}, 1000.0)  # a line that never runs away: the whole grid
     assert range_of_interest(st) == 1100.0
+
+
+TABLE3 = {"sigma0": 300.0, "sigma1": 2.5, "sigma2": 0.02, "Fc": 1.2565, "Fs": 0.774, "Vs": 1.0}
+
+
+def test_p7_reason_is_the_stick_over_slip_dissipation_ratio():
+    res = {"linear": {"eig": {"flutter_frequency_hz": 55.1}, "stick_eig": {"flutter_speed_m_s": 870.4}}}
+    assert _stick_ratio(res, TABLE3) == pytest.approx(math.pi * 2.5 * 2 * math.pi * 55.1 / 300.0)
+    why = _fc_why(res, TABLE3)
+    assert "9.1" in why and "870 m/s" in why and "0.24°" in why and "2.40°" in why
+    assert _stick_ratio({"linear": {"eig": {"flutter_frequency_hz": None}}}, TABLE3) is None
+
+
+def test_equal_speed_note_measures_each_line_from_its_own_onset():
+    speeds = [750.0, 752.0, 754.0, 756.0, 758.0, 760.0]
+    nom = {"speeds_m_s": speeds, "classification": ["LCO"] * 4 + ["diverged"] * 2, "onset_speed_m_s": 750.0}
+    late = {"speeds_m_s": speeds, "classification": ["converged"] * 3 + ["LCO"] * 2 + ["diverged"],
+            "onset_speed_m_s": 756.0}
+    note = _equal_speed_note(nom, late)
+    assert "only at 756 m/s, 0 m/s past the ×10 onset and 6 m/s past the ×1 onset" in note
+    assert "from 758 m/s" in note and "from 760 m/s" in note
+    never = {"speeds_m_s": speeds, "classification": ["converged"] * 4 + ["LCO", "diverged"],
+             "onset_speed_m_s": 758.0}
+    assert _equal_speed_note(nom, never).startswith("no speed has an LCO on both lines (×10 starts at 758")

@@ -143,6 +143,22 @@ def _stribeck_why(name: str, fr: dict, vel: float | None, ratio: float | None) -
                "--stribeck-map`)" if inverted else "raises the friction near v = 0"))
 
 
+def _equal_speed_note(nom: dict, var: dict) -> str:
+    """Where the ×1 and ×10 lines are both LCOs, measured against each line's own onset and runaway."""
+    common = [v for v, a, b in zip(nom["speeds_m_s"], nom["classification"], var["classification"],
+                                   strict=True) if a == b == "LCO"]
+    ends = (f"the ×1 line reaches the large-amplitude motion from {_fmt_v(_first_diverged(nom))} m/s, "
+            f"the ×10 line from {_fmt_v(_first_diverged(var))} m/s")
+    if not common:
+        return (f"no speed has an LCO on both lines (×10 starts at {_fmt_v(var['onset_speed_m_s'])} m/s): "
+                + ends)
+    past_var = [common[0] - _onset_value(var), common[-1] - _onset_value(var)]
+    past_nom = [common[0] - _onset_value(nom), common[-1] - _onset_value(nom)]
+    return (f"both are LCOs only at {_rng([common[0], common[-1]], 0)} m/s, {_rng(past_var, 0)} m/s past the "
+            f"×10 onset and {_rng(past_nom, 0)} m/s past the ×1 onset (the ×10 cycle there is the younger); "
+            + ends)
+
+
 def _stick_ratio(res: dict, fr: dict) -> float | None:
     """π σ1 ω / σ0 at the linear flutter frequency: stuck-sheet over best slipping-sheet dissipation."""
     f_hz = res["linear"]["eig"].get("flutter_frequency_hz")
@@ -312,8 +328,7 @@ def _claims_lugre(res: dict) -> list[Claim]:
         "equal speed", f"{onset_txt('sigma2')}; {amp_txt('sigma2')}", verdict,
         "-" if verdict == "yes" else _fin(
             f"σ2 ×10 = {10 * fr['sigma2']:g} N·m·s/rad is still small beside the bristle damping σ1 = "
-            f"{fr['sigma1']:g} N·m·s/rad; where the onset moves up, the cycle at a given speed is younger "
-            "and smaller"),
+            f"{fr['sigma1']:g} N·m·s/rad; {_equal_speed_note(nom, st['sigma2x10'])}"),
         {"onset_m_s": onsets("sigma2"), "amplitude_change_pct": a_s2}))
     return out
 
