@@ -61,6 +61,8 @@ Run:  python scripts/calibrate.py                  (calibrate v1, print the chec
       python scripts/calibrate.py --search fine    (around the best of the coarse map)
       python scripts/calibrate.py --fc-map [--model v2]  (row P7: the F_c onset curve at σ1 ×1
                                                    and ×0.1; writes nothing)
+      python scripts/calibrate.py --d2-grid [--model v2]  (row D2: the δ0 onsets on the 2 m/s
+                                                   grid started at 600 and at 601 m/s)
       python scripts/calibrate.py --stribeck-map [--model v2]  (rows P4, P5: the F_s and V_s
                                                    onsets with Table 3's F_c, F_s and swapped)
 
@@ -385,6 +387,23 @@ def stribeck_map(params: SystemParams) -> dict[str, dict[str, float | None]]:
     return out
 
 
+#: Row D2's grid-phase check: reproduce's 2 m/s release grid started at 600 and at 601 m/s.
+D2_GRID_STARTS = (600.0, 601.0)
+
+
+def d2_grid(params: SystemParams) -> dict[float, list[float | None]]:
+    """First oscillation [m/s] for δ0 = 0.5, 1, 2° (e = 0.2°, no friction) per grid start."""
+    from flutter_env.analysis.studies import Variant, run_study
+
+    variants = [Variant(f"d{d:g}", delta0_deg=d, freeplay_deg=0.2, friction=False) for d in (0.5, 1.0, 2.0)]
+    out = {}
+    for start in D2_GRID_STARTS:
+        speeds = [float(v) for v in np.arange(start, 661.0, 2.0)]
+        lines = run_study(params, variants, speeds, duration=RELEASE_S_V2, window=0.5, progress=False)
+        out[start] = [line["onset_speed_m_s"] for line in lines]
+    return out
+
+
 def _print_friction_map(args) -> None:
     """The ``--fc-map`` / ``--stribeck-map`` tables (markdown, onsets in m/s)."""
     from flutter_env.config import apply_preset
@@ -394,6 +413,10 @@ def _print_friction_map(args) -> None:
     def cell(v):
         return "–" if v is None else f"{v:.0f}"
 
+    if args.d2_grid:
+        print("| grid from m/s | onset δ0 0.5 / 1 / 2° m/s |\n|---|---|")
+        for start, on in d2_grid(params).items():
+            print(f"| {start:g} | " + " / ".join(cell(v) for v in on) + " |")
     if args.fc_map:
         onsets = fc_map(params)
         print("| σ1 factor | " + " | ".join(f"F_c ×{f:g}" for f in FC_MAP_FACTORS) + " |")
@@ -424,8 +447,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="row P7: the F_c onset curve at σ1 ×1 and ×0.1 on --model (prints; writes nothing)")
     ap.add_argument("--stribeck-map", action="store_true",
                     help="rows P4, P5: F_s and V_s onsets, printed and swapped F_c/F_s (prints only)")
+    ap.add_argument("--d2-grid", action="store_true",
+                    help="row D2: δ0 onsets on the 2 m/s grid from 600 and from 601 m/s (prints only)")
     args = ap.parse_args(argv)
-    if args.fc_map or args.stribeck_map:
+    if args.fc_map or args.stribeck_map or args.d2_grid:
         _print_friction_map(args)
         return 0
     if args.search:

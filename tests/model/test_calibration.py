@@ -172,10 +172,12 @@ def _onsets(preset: str, speeds) -> dict[float, float | None]:
 def test_v2_onset_is_subcritical_and_falls_with_delta0():
     """Sec. 5.3.1 / Fig. 14b on model v2: the freeplay oscillation (e = 0.2°, no friction) starts
     below linear flutter and at a lower speed for a larger δ0, strictly on the 2 m/s grid of
-    `flutter-env reproduce` (row D2). On v1 the same measurement ties δ0 = 0.5° and 1°."""
+    `flutter-env reproduce` (row D2). On v1 the same measurement ties δ0 = 0.5° and 1°. Only the
+    0.5° separation is robust: 1° and 2° differ by ≤ 2 m/s on both fins, and a grid from 601 m/s
+    swaps which fin is strict (`scripts/calibrate.py --d2-grid`, docs/model.md)."""
     speeds = [float(v) for v in np.arange(606.0, 650.1, 2.0)]
     on = _onsets("v2", speeds)
     assert None not in on.values(), on
     assert 606.0 < on[2.0] < on[1.0] < on[0.5] < 767.0, on
     v1 = _onsets("v1", speeds)
-    assert not v1[2.0] < v1[1.0] < v1[0.5], v1  # why v2 exists: v1 misses D2
+    assert not v1[2.0] < v1[1.0] < v1[0.5], v1  # on this grid v1 misses D2
