@@ -62,7 +62,9 @@ Run:  python scripts/calibrate.py                  (calibrate v1, print the chec
       python scripts/calibrate.py --fc-map [--model v2]  (row P7: the F_c onset curve at σ1 ×1
                                                    and ×0.1; writes nothing)
       python scripts/calibrate.py --d2-grid [--model v2]  (row D2: the δ0 onsets on the 2 m/s
-                                                   grid started at 600 and at 601 m/s)
+                                                   grid started at 600 and at 601 m/s, and the
+                                                   V_f(N) minimum under the actuator's free
+                                                   parameters)
       python scripts/calibrate.py --stribeck-map [--model v2]  (rows P4, P5: the F_s and V_s
                                                    onsets with Table 3's F_c, F_s and swapped)
 
@@ -404,6 +406,39 @@ def d2_grid(params: SystemParams) -> dict[float, list[float | None]]:
     return out
 
 
+#: Free parameters the paper does not give, varied one at a time for the V_f(N) shape (row D2):
+#: (label, dotted path, value; a string value "×f" scales the current one by f).
+VF_SHAPE_VARIANTS = (("as calibrated", None, None), ("contact damping c_c ×0.2", "screw.cc", "×0.2"),
+                     ("contact damping c_c ×4", "screw.cc", "×4"), ("K_p ×0.5", "pid.kp", "×0.5"),
+                     ("K_p ×2", "pid.kp", "×2"), ("modal damping 0.5 %", "fin.modal_damping", 0.005),
+                     ("modal damping 5 %", "fin.modal_damping", 0.05), ("3 elastic modes", "fin.n_modes", 3))
+VF_SHAPE_N = (0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.9, 1.0)
+
+
+def vf_shape(params: SystemParams) -> dict[str, list[float | None]]:
+    """Contact-regime flutter speed V_f(N) [m/s] over ``VF_SHAPE_N`` for each ``VF_SHAPE_VARIANTS``.
+
+    A δ0 = 1° release (A/e = 5, freeplay gain 0.747) starts below the DF branch's turning
+    amplitude, so that the onset can fall strictly with δ0, only if the minimum lies at N > 0.747.
+    """
+    from flutter_env.config import set_parameter
+
+    out = {}
+    for name, path, value in VF_SHAPE_VARIANTS:
+        p = params
+        if path is not None:
+            group, leaf = path.split(".")
+            if isinstance(value, str):
+                value = float(value[1:]) * getattr(getattr(p, group), leaf)
+            p = set_parameter(p, path, value)
+        curve = []
+        for n in VF_SHAPE_N:
+            q = replace(p, screw=replace(p.screw, kc=p.screw.kc * n, cc=p.screw.cc * n))
+            curve.append(flutter_eig(FinActuatorSystem(linear_params(q)), 300.0, 1500.0, 49, xtol=0.5).speed)
+        out[name] = curve
+    return out
+
+
 def _print_friction_map(args) -> None:
     """The ``--fc-map`` / ``--stribeck-map`` tables (markdown, onsets in m/s)."""
     from flutter_env.config import apply_preset
@@ -417,6 +452,11 @@ def _print_friction_map(args) -> None:
         print("| grid from m/s | onset δ0 0.5 / 1 / 2° m/s |\n|---|---|")
         for start, on in d2_grid(params).items():
             print(f"| {start:g} | " + " / ".join(cell(v) for v in on) + " |")
+        print("\n| variant | " + " | ".join(f"N {n:g}" for n in VF_SHAPE_N) + " | minimum at N |")
+        print("|---" * (len(VF_SHAPE_N) + 2) + "|")
+        for name, curve in vf_shape(params).items():
+            n_min = VF_SHAPE_N[int(np.argmin([math.inf if v is None else v for v in curve]))]
+            print(f"| {name} | " + " | ".join(cell(v) for v in curve) + f" | {n_min:g} |")
     if args.fc_map:
         onsets = fc_map(params)
         print("| σ1 factor | " + " | ".join(f"F_c ×{f:g}" for f in FC_MAP_FACTORS) + " |")
