@@ -181,3 +181,19 @@ def test_v2_onset_is_subcritical_and_falls_with_delta0():
     assert 606.0 < on[2.0] < on[1.0] < on[0.5] < 767.0, on
     v1 = _onsets("v1", speeds)
     assert not v1[2.0] < v1[1.0] < v1[0.5], v1  # on this grid v1 misses D2
+
+
+def test_fc_onset_peak_is_set_by_the_bristle_damping():
+    """Row P7 in the time domain (`calibrate.py --fc-map`, docs/model.md): with Table 3's σ1 the
+    onset rises with F_c up to ×10 (the stuck sheet out-dissipates a slipping one); with σ1 ×0.1
+    the same releases peak at an interior F_c."""
+    from flutter_env.model.parameters import SystemParams
+
+    mod = _script("calibrate")
+    on = mod.fc_map(SystemParams())
+    printed = [on[(1.0, f)] for f in mod.FC_MAP_FACTORS]
+    light = [on[(0.1, f)] for f in mod.FC_MAP_FACTORS]
+    assert None not in printed + light, on
+    assert all(b >= a for a, b in zip(printed, printed[1:], strict=False)), printed
+    peak = int(np.argmax(light))
+    assert 0 < peak < len(light) - 1 and light[peak] > light[-1] > light[0], light
