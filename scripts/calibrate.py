@@ -112,7 +112,9 @@ PLANFORM_V1 = (0.30, 1.1875)
 #: N ≈ 0.55, the DF branch turning at A/e ≈ 2.9), so δ0 = 0.5° (A/e = 2.5) starts on the edge of the
 #: cycle's basin on both fins; on v2 the 3 s release from 0.5° first reaches the cycle at 634 m/s
 #: against 620 / 618 m/s from 1° / 2° (v1: 622 / 622 / 618), which is row D2 of `flutter-env
-#: reproduce`, and the nominal sheet still leaves LCOs below linear flutter (docs/model.md).
+#: reproduce`, and the nominal sheet still leaves LCOs below linear flutter (docs/model.md). Only
+#: the 0.5° separation is robust: 1° and 2° differ by <= 2 m/s on both fins, and the grid from
+#: 601 m/s ties them on v2 and orders them on v1 (``--d2-grid``).
 PLANFORM_V2 = (0.28, 1.1875, 0.005)
 #: The planform grids scanned by --search (coarse: the whole family; fine: around the best).
 SEARCH_GRIDS = {"coarse": ((0.26, 0.28, 0.30, 0.32, 0.36), (0.75, 0.875, 1.0, 1.125, 1.25)),
