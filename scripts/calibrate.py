@@ -59,6 +59,24 @@ Run:  python scripts/calibrate.py                  (calibrate v1, print the chec
       python scripts/calibrate.py --model v2       (calibrate the v2 preset, write preset_v2.yaml)
       python scripts/calibrate.py --search coarse  (the planform map; writes nothing)
       python scripts/calibrate.py --search fine    (around the best of the coarse map)
+      python scripts/calibrate.py --fc-map [--model v2]  (row P7: the F_c onset curve at σ1 ×1
+                                                   and ×0.1; writes nothing)
+      python scripts/calibrate.py --d2-grid [--model v2]  (row D2: the δ0 onsets on the 2 m/s
+                                                   grid started at 600 and at 601 m/s, and the
+                                                   V_f(N) minimum under the actuator's free
+                                                   parameters)
+      python scripts/calibrate.py --stribeck-map [--model v2]  (rows P4, P5: the F_s and V_s
+                                                   onsets with Table 3's F_c, F_s and swapped)
+
+Row P7 (the onset first rising then falling with F_c) is not a fin target: per cycle of shaft
+amplitude A at ω a stuck sheet dissipates π σ1 ω A² (its bristle damper) and a slipping one at
+most σ0 A², so with Table 3's σ0 = 300 N·m/rad and σ1 = 2.5 N·m·s/rad (π σ1 ω / σ0 = 9.1 at the
+paper's 55.1 Hz) the onset rises for as long as a larger F_c makes the sheet stick over more of
+the cycle. ``--fc-map`` measures the curve (3 s releases every 4 m/s, δ0 = 1°, e = 0.2°) with
+the printed σ1 and with σ1 ×0.1, where the ratio is below 1 and the peak moves to F_c ×1.
+Rows P4 and P5 (F_s, V_s) depend on the shape of the Stribeck curve, which Table 3's F_c = 1.2565
+> F_s = 0.774 N·m inverts; ``--stribeck-map`` measures their onsets (2 m/s steps) with the printed
+values and with F_c and F_s swapped (an upright curve), which the paper's P5 direction suggests.
 """
 
 from __future__ import annotations
@@ -94,7 +112,9 @@ PLANFORM_V1 = (0.30, 1.1875)
 #: N ≈ 0.55, the DF branch turning at A/e ≈ 2.9), so δ0 = 0.5° (A/e = 2.5) starts on the edge of the
 #: cycle's basin on both fins; on v2 the 3 s release from 0.5° first reaches the cycle at 634 m/s
 #: against 620 / 618 m/s from 1° / 2° (v1: 622 / 622 / 618), which is row D2 of `flutter-env
-#: reproduce`, and the nominal sheet still leaves LCOs below linear flutter (docs/model.md).
+#: reproduce`, and the nominal sheet still leaves LCOs below linear flutter (docs/model.md). Only
+#: the 0.5° separation is robust: 1° and 2° differ by <= 2 m/s on both fins, and the grid from
+#: 601 m/s ties them on v2 and orders them on v1 (``--d2-grid``).
 PLANFORM_V2 = (0.28, 1.1875, 0.005)
 #: The planform grids scanned by --search (coarse: the whole family; fine: around the best).
 SEARCH_GRIDS = {"coarse": ((0.26, 0.28, 0.30, 0.32, 0.36), (0.75, 0.875, 1.0, 1.125, 1.25)),
@@ -333,6 +353,125 @@ def best_of(rows: list[dict]) -> dict:
                                   r["first_diverged_m_s"] - r["onset_m_s"]["d1"]))
 
 
+#: F_c factors and σ1 factors of ``--fc-map`` (row P7); release speeds [m/s].
+FC_MAP_FACTORS = (0.1, 0.3, 1.0, 3.0, 10.0)
+FC_MAP_SIGMA1 = (1.0, 0.1)
+FC_MAP_SPEEDS = tuple(float(v) for v in np.arange(600.0, 900.1, 4.0))
+
+
+def fc_map(params: SystemParams) -> dict[tuple[float, float], float | None]:
+    """Onset [m/s] (None: none on the grid) for each (σ1 factor, F_c factor), nominal sheet otherwise."""
+    from flutter_env.analysis.studies import Variant, run_study
+
+    keys = list(itertools.product(FC_MAP_SIGMA1, FC_MAP_FACTORS))
+    variants = [Variant(f"sigma1x{s1:g}_Fcx{fc:g}", delta0_deg=1.0, freeplay_deg=0.2, friction=True,
+                        scales=(("sigma1", s1), ("Fc", fc))) for s1, fc in keys]
+    lines = run_study(params, variants, FC_MAP_SPEEDS, duration=RELEASE_S_V2, window=0.5, progress=False)
+    return {k: line["onset_speed_m_s"] for k, line in zip(keys, lines, strict=True)}
+
+
+STRIBECK_MAP_SPEEDS = tuple(float(v) for v in np.arange(600.0, 900.1, 2.0))
+
+
+def stribeck_map(params: SystemParams) -> dict[str, dict[str, float | None]]:
+    """Onsets [m/s] of the nominal sheet and F_s, V_s ×0.1 / ×10, printed and with F_c, F_s swapped."""
+    from flutter_env.analysis.studies import Variant, run_study
+
+    fr = params.friction
+    bases = {"printed": params,
+             "swapped": replace(params, friction=replace(fr, Fc=fr.Fs, Fs=fr.Fc))}
+    variants = [Variant("x1", freeplay_deg=0.2, friction=True)]
+    variants += [Variant(f"{n}x{f:g}", freeplay_deg=0.2, friction=True, scales=((n, f),))
+                 for n in ("Fs", "Vs") for f in (0.1, 10.0)]
+    out = {}
+    for tag, base in bases.items():
+        lines = run_study(base, variants, STRIBECK_MAP_SPEEDS, duration=RELEASE_S_V2, window=0.5,
+                          progress=False)
+        out[tag] = {v.label: line["onset_speed_m_s"] for v, line in zip(variants, lines, strict=True)}
+    return out
+
+
+#: Row D2's grid-phase check: reproduce's 2 m/s release grid started at 600 and at 601 m/s.
+D2_GRID_STARTS = (600.0, 601.0)
+
+
+def d2_grid(params: SystemParams) -> dict[float, list[float | None]]:
+    """First oscillation [m/s] for δ0 = 0.5, 1, 2° (e = 0.2°, no friction) per grid start."""
+    from flutter_env.analysis.studies import Variant, run_study
+
+    variants = [Variant(f"d{d:g}", delta0_deg=d, freeplay_deg=0.2, friction=False) for d in (0.5, 1.0, 2.0)]
+    out = {}
+    for start in D2_GRID_STARTS:
+        speeds = [float(v) for v in np.arange(start, 661.0, 2.0)]
+        lines = run_study(params, variants, speeds, duration=RELEASE_S_V2, window=0.5, progress=False)
+        out[start] = [line["onset_speed_m_s"] for line in lines]
+    return out
+
+
+#: Free parameters the paper does not give, varied one at a time for the V_f(N) shape (row D2):
+#: (label, dotted path, value; a string value "×f" scales the current one by f).
+VF_SHAPE_VARIANTS = (("as calibrated", None, None), ("contact damping c_c ×0.2", "screw.cc", "×0.2"),
+                     ("contact damping c_c ×4", "screw.cc", "×4"), ("K_p ×0.5", "pid.kp", "×0.5"),
+                     ("K_p ×2", "pid.kp", "×2"), ("modal damping 0.5 %", "fin.modal_damping", 0.005),
+                     ("modal damping 5 %", "fin.modal_damping", 0.05), ("3 elastic modes", "fin.n_modes", 3))
+VF_SHAPE_N = (0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.9, 1.0)
+
+
+def vf_shape(params: SystemParams) -> dict[str, list[float | None]]:
+    """Contact-regime flutter speed V_f(N) [m/s] over ``VF_SHAPE_N`` for each ``VF_SHAPE_VARIANTS``.
+
+    A δ0 = 1° release (A/e = 5, freeplay gain 0.747) starts below the DF branch's turning
+    amplitude, so that the onset can fall strictly with δ0, only if the minimum lies at N > 0.747.
+    """
+    from flutter_env.config import set_parameter
+
+    out = {}
+    for name, path, value in VF_SHAPE_VARIANTS:
+        p = params
+        if path is not None:
+            group, leaf = path.split(".")
+            if isinstance(value, str):
+                value = float(value[1:]) * getattr(getattr(p, group), leaf)
+            p = set_parameter(p, path, value)
+        curve = []
+        for n in VF_SHAPE_N:
+            q = replace(p, screw=replace(p.screw, kc=p.screw.kc * n, cc=p.screw.cc * n))
+            curve.append(flutter_eig(FinActuatorSystem(linear_params(q)), 300.0, 1500.0, 49, xtol=0.5).speed)
+        out[name] = curve
+    return out
+
+
+def _print_friction_map(args) -> None:
+    """The ``--fc-map`` / ``--stribeck-map`` tables (markdown, onsets in m/s)."""
+    from flutter_env.config import apply_preset
+
+    params = apply_preset(SystemParams(), args.model)
+
+    def cell(v):
+        return "–" if v is None else f"{v:.0f}"
+
+    if args.d2_grid:
+        print("| grid from m/s | onset δ0 0.5 / 1 / 2° m/s |\n|---|---|")
+        for start, on in d2_grid(params).items():
+            print(f"| {start:g} | " + " / ".join(cell(v) for v in on) + " |")
+        print("\n| variant | " + " | ".join(f"N {n:g}" for n in VF_SHAPE_N) + " | minimum at N |")
+        print("|---" * (len(VF_SHAPE_N) + 2) + "|")
+        for name, curve in vf_shape(params).items():
+            n_min = VF_SHAPE_N[int(np.argmin([math.inf if v is None else v for v in curve]))]
+            print(f"| {name} | " + " | ".join(cell(v) for v in curve) + f" | {n_min:g} |")
+    if args.fc_map:
+        onsets = fc_map(params)
+        print("| σ1 factor | " + " | ".join(f"F_c ×{f:g}" for f in FC_MAP_FACTORS) + " |")
+        print("|---" * (len(FC_MAP_FACTORS) + 1) + "|")
+        for s1 in FC_MAP_SIGMA1:
+            print(f"| ×{s1:g} | " + " | ".join(cell(onsets[(s1, f)]) for f in FC_MAP_FACTORS) + " |")
+    if args.stribeck_map:
+        print("| F_c, F_s | F_s ×0.1 / ×1 / ×10 | V_s ×0.1 / ×1 / ×10 |\n|---|---|---|")
+        for tag, on in stribeck_map(params).items():
+            print(f"| {tag} | " + " / ".join(cell(on[k]) for k in ("Fsx0.1", "x1", "Fsx10")) + " | "
+                  + " / ".join(cell(on[k]) for k in ("Vsx0.1", "x1", "Vsx10")) + " |")
+
+
 def write_atomic(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
@@ -346,7 +485,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--search", choices=sorted(SEARCH_GRIDS), help="scan a planform grid (prints the map)")
     ap.add_argument("--model", choices=sorted(MODELS), default="v1",
                     help="which committed fin to calibrate and write (default v1)")
+    ap.add_argument("--fc-map", action="store_true",
+                    help="row P7: the F_c onset curve at σ1 ×1 and ×0.1 on --model (prints; writes nothing)")
+    ap.add_argument("--stribeck-map", action="store_true",
+                    help="rows P4, P5: F_s and V_s onsets, printed and swapped F_c/F_s (prints only)")
+    ap.add_argument("--d2-grid", action="store_true",
+                    help="row D2: δ0 onsets on the 2 m/s grid from 600 and from 601 m/s (prints only)")
     args = ap.parse_args(argv)
+    if args.fc_map or args.stribeck_map or args.d2_grid:
+        _print_friction_map(args)
+        return 0
     if args.search:
         print(MAP_HEADER)
         rows = search(args.search)

@@ -124,19 +124,70 @@ def _claims_friction(res: dict) -> list[Claim]:
     return out
 
 
-def _stribeck_why(name: str, fr: dict, vel: float | None) -> str:
+def _stribeck_why(name: str, fr: dict, vel: float | None, ratio: float | None) -> str:
     """Why F_s or V_s act as they do here: the printed F_c > F_s makes the Stribeck curve inverted."""
     inverted = fr["Fc"] > fr["Fs"]
     shape = (f"with the printed Fc = {fr['Fc']:g} {'>' if inverted else '<='} Fs = {fr['Fs']:g} N·m the "
              f"Stribeck curve is {'inverted (friction lowest near v = 0)' if inverted else 'upright'}")
     if name == "Fs":
-        return shape + "; Fs ×10 turns it upright, a change of shape, not only of scale"
+        stick = "" if ratio is None else (
+            f"; a larger Fs also lets the sheet stick over more of the cycle, and a stuck sheet dissipates "
+            f"{ratio:.1f}× the most a slipping one can (row P7), so the onset keeps rising")
+        return shape + "; Fs ×10 turns it upright, a change of shape, not only of scale" + stick
     if vel is None:
         return shape
     return (shape + f"; Vs sets the width of that band: Vs ×0.1, ×1, ×10 = {0.1 * fr['Vs']:g}, {fr['Vs']:g}, "
             f"{10 * fr['Vs']:g} rad/s against the cycle's velocity amplitude Aω ≈ {vel:.1f} rad/s, so ×10 "
-            + ("lowers the friction over a fifth of the cycle (less dissipation, earlier onset)" if inverted
-               else "raises the friction near v = 0"))
+            + ("lowers the friction over a fifth of the cycle (less dissipation, earlier onset); with Fc and "
+               "Fs swapped (an upright curve) the Vs onset rises (docs/model.md, `scripts/calibrate.py "
+               "--stribeck-map`)" if inverted else "raises the friction near v = 0"))
+
+
+def _equal_speed_note(nom: dict, var: dict) -> str:
+    """Where the ×1 and ×10 lines are both LCOs, measured against each line's own onset and runaway."""
+    common = [v for v, a, b in zip(nom["speeds_m_s"], nom["classification"], var["classification"],
+                                   strict=True) if a == b == "LCO"]
+    ends = (f"the ×1 line reaches the large-amplitude motion from {_fmt_v(_first_diverged(nom))} m/s, "
+            f"the ×10 line from {_fmt_v(_first_diverged(var))} m/s")
+    if not common:
+        return (f"no speed has an LCO on both lines (×10 starts at {_fmt_v(var['onset_speed_m_s'])} m/s): "
+                + ends)
+    past_var = [common[0] - _onset_value(var), common[-1] - _onset_value(var)]
+    past_nom = [common[0] - _onset_value(nom), common[-1] - _onset_value(nom)]
+    return (f"both are LCOs only at {_rng([common[0], common[-1]], 0)} m/s, {_rng(past_var, 0)} m/s past the "
+            f"×10 onset and {_rng(past_nom, 0)} m/s past the ×1 onset (the ×10 cycle there is the younger); "
+            + ends)
+
+
+def _stick_ratio(res: dict, fr: dict) -> float | None:
+    """π σ1 ω / σ0 at the linear flutter frequency: stuck-sheet over best slipping-sheet dissipation."""
+    f_hz = res["linear"]["eig"].get("flutter_frequency_hz")
+    return None if f_hz is None else math.pi * fr["sigma1"] * 2 * math.pi * f_hz / fr["sigma0"]
+
+
+def _fc_why(res: dict, fr: dict) -> str:
+    """Why the F_c onset keeps rising up to ×10: the stuck sheet out-dissipates any slipping one.
+
+    Per cycle of shaft amplitude A at ω, a stuck sheet dissipates π σ1 ω A² (its bristle damper);
+    a slipping one (bristle spring σ0 in series with the slip torque F_c) 4 F_c (A − F_c/σ0), at
+    most σ0 A² (at F_c = σ0 A/2). Where π σ1 ω / σ0 > 1, the more of the cycle the sheet sticks
+    (pre-sliding range F_c/σ0 growing with F_c) the more stable the fin, so no interior optimum.
+    """
+    lin = res["linear"]
+    f_hz = lin["eig"].get("flutter_frequency_hz")
+    stick = (lin.get("stick_eig") or {}).get("flutter_speed_m_s")
+    ratio = _stick_ratio(res, fr)
+    if ratio is None:
+        return FIN_NOTE
+    pre = [math.degrees(k * fr["Fc"] / fr["sigma0"]) for k in (1, 10)]
+    return (f"per cycle a stuck sheet dissipates π σ1 ω A² (bristle damper), a slipping one at most σ0 A² "
+            f"(4 Fc (A − Fc/σ0), largest at Fc = σ0 A/2): with Table 3's σ0, σ1 the ratio π σ1 ω/σ0 is "
+            f"{ratio:.1f} at the flutter frequency {f_hz:.1f} Hz, so the onset rises as long as a larger Fc "
+            f"makes the sheet stick over more of the cycle (pre-sliding range Fc/σ0 = {pre[0]:.2f}° at ×1, "
+            f"{pre[1]:.2f}° at ×10, release 1°) and levels off near the fully stuck sheet's linear flutter "
+            f"speed, {_fmt_v(stick)} m/s (bristle spring σ0 and damper σ1 + σ2 on the shaft, eigenvalues); "
+            "with σ1 ×0.1 (ratio below 1) the onset peaks at Fc ×1 (docs/model.md); the fin enters only "
+            "through its flutter frequency, which the paper gives")
 
 
 #: P6's "flight speed range of interest" (Sec. 5.4) is not stated; Fig. 20 shows the response of
@@ -213,7 +264,7 @@ def _claims_lugre(res: dict) -> list[Claim]:
         if not good:
             parts.append(f"the onsets differ by at most {_r(d, 0)} m/s on a {step:g} m/s grid")
         if not good or not lit:
-            parts.append(_stribeck_why(name, fr, vel))
+            parts.append(_stribeck_why(name, fr, vel, _stick_ratio(res, fr)))
         out.append(Claim(cid, "5.4, Fig. 20; Conclusions", paper_txt, f"{onset_txt(name)}; {amp_txt(name)}",
                          verdict, "-" if verdict == "yes" else _fin("; ".join(parts)),
                          {"onset_m_s": onsets(name), "amplitude_change_pct": amps(name)}))
@@ -250,9 +301,7 @@ def _claims_lugre(res: dict) -> list[Claim]:
     out.append(Claim(
         "P7", "5.4, Fig. 20; Conclusions", "as Fc increases the onset speed first rises then falls; the "
         "amplitude at equal speed increases", f"{onset_txt('Fc')}; {amp_txt('Fc')}", verdict,
-        "-" if verdict == "yes" else _fin(
-            "with three factors a peak needs the ×1 onset above both; the printed Fc > Fs (inverted Stribeck "
-            "curve, docs/model.md) and the fin's cycle set where the sheet sticks"),
+        "-" if verdict == "yes" else _fc_why(res, fr),
         {"onset_m_s": onsets("Fc"), "amplitude_change_pct": a_fc}))
     t_s0 = _trend(onsets("sigma0"), 0.0)
     a_on = [s["amplitude_deg"][s["speeds_m_s"].index(s["onset_speed_m_s"])]
@@ -279,8 +328,7 @@ def _claims_lugre(res: dict) -> list[Claim]:
         "equal speed", f"{onset_txt('sigma2')}; {amp_txt('sigma2')}", verdict,
         "-" if verdict == "yes" else _fin(
             f"σ2 ×10 = {10 * fr['sigma2']:g} N·m·s/rad is still small beside the bristle damping σ1 = "
-            f"{fr['sigma1']:g} N·m·s/rad; where the onset moves up, the cycle at a given speed is younger "
-            "and smaller"),
+            f"{fr['sigma1']:g} N·m·s/rad; {_equal_speed_note(nom, st['sigma2x10'])}"),
         {"onset_m_s": onsets("sigma2"), "amplitude_change_pct": a_s2}))
     return out
 
