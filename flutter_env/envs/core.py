@@ -1,8 +1,10 @@
-"""Per-step environment arithmetic, vectorised over ``N`` environments.
+"""Environment arithmetic shared by the single and the batched env, over ``N`` environments.
 
-The single environment calls these with ``N = 1``, the batched one with ``N`` =
-``num_envs``, so both compute observations, friction power and rewards with the same
-code (the batched env matches the single one step for step).
+The scenario arrays, state positions, action mapping and friction power live here; the
+per-step observations, rewards and flags are the compiled pass of
+:mod:`flutter_env.envs.step_pass`. The single environment uses them with ``N = 1``, the
+batched one with ``N`` = ``num_envs``, so both compute with the same code (the batched env
+matches the single one step for step).
 """
 
 from __future__ import annotations
@@ -80,45 +82,3 @@ class Indexer:
         self.a_n = math.radians(cfg.obs_angle_deg)
         self.i_max = system.params.motor.i_max
         self.scales = system.state_scales(self.a_n)
-
-
-def frames(X: np.ndarray, ix: Indexer, cmd: np.ndarray, prev: np.ndarray, s: ScenarioArrays,
-           cfg: FinFlutterConfig, noise_ys: np.ndarray, noise_d: np.ndarray) -> np.ndarray:
-    """``(N, 9)`` observation frames (see FinFlutterEnv's Observation Space)."""
-    a = ix.a_n
-    ys = X[:, ix.ys] + noise_ys
-    d = X[:, ix.d] + noise_d
-    out = np.empty((X.shape[0], N_FRAME))
-    out[:, 0] = ys / a
-    out[:, 1] = X[:, ix.ysd] / (a * RATE_SCALE)
-    out[:, 2] = d / a
-    out[:, 3] = X[:, ix.dd] / (a * RATE_SCALE)
-    out[:, 4] = X[:, ix.i] / ix.i_max
-    out[:, 5] = cmd / a
-    out[:, 6] = (cmd - ys) / a
-    out[:, 7] = prev
-    out[:, 8] = s.speed / cfg.speed_max
-    return out
-
-
-def observation(frames_stack: np.ndarray, X: np.ndarray, ix: Indexer, cfg: FinFlutterConfig) -> np.ndarray:
-    """Flatten ``(N, k, 9)`` frames (+ the normalised state), clean and clip to the box."""
-    o = frames_stack.reshape(frames_stack.shape[0], -1)
-    if cfg.full_state_obs:
-        o = np.concatenate([o, X / ix.scales], axis=1)
-    if not np.isfinite(o).all():
-        o = np.nan_to_num(o, nan=0.0, posinf=cfg.obs_clip, neginf=-cfg.obs_clip)
-    return np.clip(o, -cfg.obs_clip, cfg.obs_clip).astype(np.float32)
-
-
-def costs(delta: np.ndarray, ys: np.ndarray, cmd: np.ndarray, p_f: np.ndarray, a2: np.ndarray,
-          s: ScenarioArrays, cfg: FinFlutterConfig) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """The four reward terms (flutter_env.envs.rewards) and the weighted reward, per env."""
-    w = cfg.reward
-    terms = {"lco": ((delta - cmd) / s.ref_angle) ** 2,
-             "friction": np.maximum(p_f, 0.0) / w.reference_power_w,
-             "effort": a2,
-             "tracking": np.where(s.guidance, ((ys - cmd) / s.ref_angle) ** 2, 0.0)}
-    reward = -(w.lco * terms["lco"] + w.friction * terms["friction"] + w.effort * terms["effort"]
-               + w.tracking * terms["tracking"])
-    return terms, reward

@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from flutter_env.config import set_parameter
-from flutter_env.envs import core
+from flutter_env.envs import core, step_pass
 from flutter_env.envs.config import FinFlutterConfig, make_config
 from flutter_env.envs.observation import FRAME_NAMES, column, rate_unit
 from flutter_env.envs.randomization import check_draws, parse_spec
@@ -169,7 +169,10 @@ class FinFlutterEnv(gym.Env):
         self.scenario: Scenario | None = None
         self._n_steps = self.cfg.n_steps
         self._arr = core.ScenarioArrays.empty(1, self._n_steps)
-        self._cmd, self._prev, self._pf, self._a2 = (np.zeros(1) for _ in range(4))
+        # frames, friction power and energy, previous action, step count: the step pass's arrays (N = 1)
+        self._buf = step_pass.Buffers(1, self.cfg, self._ix, self.system.layout.n_full)
+        self._row0 = np.zeros(1, np.int64)
+        self._div, self._t = np.zeros(1, np.bool_), np.zeros(1)
 
     @property
     def dt(self) -> float:
@@ -187,21 +190,20 @@ class FinFlutterEnv(gym.Env):
         st.set_speed(sc.speed)
         return st
 
-    def _noise(self) -> tuple[np.ndarray, np.ndarray]:
-        n = self.scenario.noise
-        if n <= 0:
-            return self._zero, self._zero
-        return (np.array([n * self.np_random.standard_normal()]),
-                np.array([n * self.np_random.standard_normal()]))
+    @property
+    def _k(self) -> int:
+        """Control steps taken in this episode."""
+        return int(self._buf.k[0])
 
-    def _push_frame(self, X: np.ndarray, cmd: float) -> np.ndarray:
-        ny, nd = self._noise()
-        self._cmd[0], self._prev[0] = cmd, self._prev_action
-        f = core.frames(X, self._ix, self._cmd, self._prev, self._arr, self.cfg, ny, nd)
-        if self.cfg.frame_stack > 1:
-            self._frames[:, :-1] = self._frames[:, 1:]
-        self._frames[:, -1] = f
-        return core.observation(self._frames, X, self._ix, self.cfg)[0]
+    def _draw_noise(self) -> None:
+        """The angle-noise draws [rad] of the next frame (y_s, then δ), into the step pass's arrays."""
+        n = self.scenario.noise
+        st = self._buf.st[0]
+        if n <= 0:
+            st[step_pass.ST_NOISE_YS] = st[step_pass.ST_NOISE_D] = 0.0
+            return
+        st[step_pass.ST_NOISE_YS] = n * self.np_random.standard_normal()
+        st[step_pass.ST_NOISE_D] = n * self.np_random.standard_normal()
 
     # ---------------------------------------------------------------- API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -210,18 +212,22 @@ class FinFlutterEnv(gym.Env):
         self._arr.put(0, self.scenario, self.cfg)
         st = self._stepper_for(self.scenario)
         x = st.reset(delta0=self.scenario.delta0)
-        self._zero = np.zeros(1)
-        self._k = 0
-        self._prev_action = 0.0
+        buf, a = self._buf, self._arr
+        buf.k[0] = 0
+        buf.st[0] = 0.0
+        buf.st[0, step_pass.ST_CMD] = a.command[0, 0]
+        buf.frames[:] = 0.0
         self._n_clipped = 0
         X = x[None, :]
-        self._fric_prev = float(core.friction_power(X[:, self._ix.dd], X[:, -1], st.tp)[0])
-        self._energy = 0.0
+        buf.st[0, step_pass.ST_FRIC_PREV] = float(core.friction_power(X[:, self._ix.dd], X[:, -1], st.tp)[0])
         self._done = False
-        cmd0 = float(self.scenario.command[0])
-        self._frames = np.zeros((1, self.cfg.frame_stack, core.N_FRAME))
         for _ in range(self.cfg.frame_stack):
-            obs = self._push_frame(X, cmd0)
+            self._draw_noise()
+            step_pass.push_frames(self._row0, X, buf.pos, buf.c, buf.frames, buf.st, a.command, buf.k,
+                                  a.speed, buf.n_steps)
+        obs = np.empty((1, buf.n_obs), np.float32)
+        step_pass.observe(buf.frames, X, buf.scales, buf.c, obs)
+        obs = obs[0]
         self._history = []
         self._record(x, 0.0)
         return obs, {"scenario": self.scenario.to_info()}
@@ -238,42 +244,38 @@ class FinFlutterEnv(gym.Env):
             raise ValueError(f"action must have shape (1,) (got {np.shape(action)})")
         a, clipped = action_value(float(arr[0]), self.cfg.clip_actions)
         self._n_clipped += clipped
-        cfg, sc = self.cfg, self.scenario
-        cmd = float(sc.command[min(self._k, self._n_steps - 1)])
+        cfg, buf, arr_s = self.cfg, self._buf, self._arr
+        st = buf.st[0]
+        cmd = float(st[step_pass.ST_CMD])  # this step's command (the pass set it last step)
         u_aug, cmd_eff = core.action_inputs(a, cmd, cfg)
         x, sinfo = self._stepper.step(cfg.substeps, cmd_eff, u_aug, 0.0)
-        self._k += 1
-        finite = bool(np.all(np.isfinite(x)))
-        X = x[None, :] if finite else np.zeros((1, x.size))
-        p1 = float(core.friction_power(X[:, self._ix.dd], X[:, -1], self._stepper.tp)[0])
-        p_f = 0.5 * (self._fric_prev + p1)
-        self._fric_prev = p1
-        self._energy += p_f * cfg.control_dt
-        self._cmd[0], self._pf[0], self._a2[0] = cmd, p_f, a * a
-        terms, reward = core.costs(X[:, self._ix.d], X[:, self._ix.ys], self._cmd, self._pf, self._a2,
-                                   self._arr, cfg)
+        st[step_pass.ST_ACT], st[step_pass.ST_UAUG] = a, u_aug
+        self._draw_noise()
+        self._div[0], self._t[0] = sinfo["diverged"], sinfo["t"]
+        obs, reward, flags, vals = buf.outputs(1)
+        step_pass.finish(x[None, :], self._div, self._t, self._stepper.tp[None, :], buf.pos, buf.c,
+                         buf.scales, buf.frames, buf.st, buf.k, buf.n_steps, arr_s.speed, arr_s.ref_angle,
+                         arr_s.guidance, arr_s.command, obs, reward, flags, vals)
+        finite, terminated, truncated = (bool(f) for f in flags[:, 0])
+        v = vals[:, 0].tolist()
         reward = float(reward[0])
-        info = {"reward_terms": {k: float(v[0]) for k, v in terms.items()}, "friction_power_w": p_f,
-                "friction_energy_j": self._energy, "fin_angle_deg": math.degrees(X[0, self._ix.d]),
-                "command_deg": math.degrees(cmd), "voltage_aug_v": u_aug,
-                "n_clipped_actions": self._n_clipped, "t": sinfo["t"],
-                "substep_s": self._stepper.effective_substep}
-        terminated = bool(sinfo["diverged"] or not finite)
+        info = {"reward_terms": {k: v[step_pass.V_LCO + j] for j, k in enumerate(step_pass.TERM_ROWS)},
+                "friction_power_w": v[step_pass.V_POWER], "friction_energy_j": v[step_pass.V_ENERGY],
+                "fin_angle_deg": v[step_pass.V_FIN_DEG], "command_deg": v[step_pass.V_CMD_DEG],
+                "voltage_aug_v": u_aug, "n_clipped_actions": self._n_clipped, "t": sinfo["t"],
+                "substep_s": v[step_pass.V_SUBSTEP]}
         if terminated:
-            reward -= cfg.reward.divergence_penalty
             t_d = sinfo["t_diverged"] if sinfo["t_diverged"] is not None else sinfo["t"]
             info["termination_reason"] = termination_reason(cfg, finite, t_d)
-        truncated = not terminated and self._k >= self._n_steps
         if truncated:
             info["termination_reason"] = "time limit"
         self._done = terminated or truncated
-        self._prev_action = a
-        obs = self._push_frame(X, float(sc.command[min(self._k, self._n_steps - 1)]))
+        obs = obs[0]
         if cfg.shaping.mode != "none":
             info["reward_unshaped"] = reward
             reward = float(shape(cfg, np.array([reward]), obs[None, :], np.array([terminated]),
                                  np.array([truncated]), np.array([self._k]))[0])
-        self._record(X[0], u_aug)
+        self._record(x if finite else np.zeros(x.size), u_aug)
         return obs, reward, terminated, truncated, info
 
     # ---------------------------------------------------------------- render

@@ -17,7 +17,9 @@ freeplay half-width, floored (:func:`reference_angle`)::
 The floor (default 0.05°, below every freeplay of the registered envs and configs) keeps the
 cost bounded as e → 0⁺: without it a deviation of 0.2° at e = 1e-6° would cost 4·10¹⁰ per step.
  Weights live in
-:class:`RewardWeights` (config key ``reward``); the arithmetic is :func:`flutter_env.envs.core.costs`.
+:class:`RewardWeights` (config key ``reward``); the terms are :func:`cost_terms` and
+:func:`weighted_reward` (compiled, called per env by the environments' step pass,
+:mod:`flutter_env.envs.step_pass`).
 
 Shaping (config key ``shaping``, :class:`RewardShaping`; off by default) turns the cost
 ``c = -reward ≥ 0`` of a step into the training reward of the benchmark task
@@ -47,6 +49,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from flutter_env.errors import ParameterError, check_nonnegative, check_positive
 from flutter_env.model._fields import param
@@ -81,6 +84,28 @@ def reference_angle(freeplay: float, weights: RewardWeights) -> float:
     if freeplay > 0:
         return max(freeplay, math.radians(weights.reference_angle_min_deg))
     return math.radians(weights.reference_angle_deg)
+
+
+@njit(cache=True)
+def cost_terms(delta: float, ys: float, cmd: float, p_f: float, a2: float, ref_angle: float, guidance: bool,
+               reference_power_w: float) -> tuple[float, float, float, float]:
+    """``(lco, friction, effort, tracking)`` of one env's step (module docstring).
+
+    ``delta``, ``ys``, ``cmd`` [rad] at the step end, ``p_f`` [W] the step's mean friction
+    power, ``a2`` the squared action, ``ref_angle`` δ_ref [rad], ``guidance`` whether the
+    tracking term is active. Negative friction power is charged as 0 (NaN stays NaN).
+    """
+    dev = (delta - cmd) / ref_angle
+    err = (ys - cmd) / ref_angle
+    p_pos = p_f if (p_f >= 0.0 or p_f != p_f) else 0.0
+    return dev * dev, p_pos / reference_power_w, a2, (err * err if guidance else 0.0)
+
+
+@njit(cache=True)
+def weighted_reward(lco: float, friction: float, effort: float, tracking: float, w_lco: float,
+                    w_friction: float, w_effort: float, w_tracking: float) -> float:
+    """``-(w_lco·lco + w_friction·friction + w_effort·effort + w_tracking·tracking)`` (module docstring)."""
+    return -(w_lco * lco + w_friction * friction + w_effort * effort + w_tracking * tracking)
 
 
 @dataclass(frozen=True)

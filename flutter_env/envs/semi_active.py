@@ -147,8 +147,7 @@ class SemiActiveVectorEnv(FinFlutterVectorEnv):
                     "narrow the sheet's randomised factors or the preload bounds"
                 )
 
-    def _obs(self, X: np.ndarray) -> np.ndarray:
-        base = super()._obs(X)
+    def _extend_obs(self, base: np.ndarray) -> np.ndarray:
         extra = self.preload.action_of(self._n).astype(np.float32)[:, None]
         return np.concatenate([base, extra], axis=1)
 

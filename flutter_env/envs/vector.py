@@ -54,7 +54,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from flutter_env.envs import core, vector_info
+from flutter_env.envs import core, step_pass, vector_info
 from flutter_env.envs.config import FinFlutterConfig, make_config
 from flutter_env.envs.fin_flutter import (
     action_batch,
@@ -104,16 +104,16 @@ class FinFlutterVectorEnv(VectorEnv):
         self._arr = core.ScenarioArrays.empty(N, self._n_steps)
         self._rngs = [seeding.np_random(None)[0] for _ in range(N)]
         self._stepper = None
-        self._k = np.zeros(N, np.int64)
-        self._prev = np.zeros(N)
-        self._fric_prev = np.zeros(N)
-        self._energy = np.zeros(N)
+        # frames, friction power and energy, previous action, step counts: the step pass's arrays
+        self._buf = step_pass.Buffers(N, self.cfg, self._ix, self.system.layout.n_full)
+        self._k = self._buf.k
         self._n_clipped = np.zeros(N, np.int64)
-        self._frames = np.zeros((N, self.cfg.frame_stack, core.N_FRAME))
         self._autoreset = np.zeros(N, bool)
         self._skip_noise = np.zeros(N, bool)
         self._scenarios = [None] * N
         self._history: list[list[np.ndarray]] = [[] for _ in range(min(N, RENDER_ENVS))]
+        self._rows = np.arange(N)
+        self._noisy = False
 
     @property
     def dt(self) -> float:
@@ -130,32 +130,23 @@ class FinFlutterVectorEnv(VectorEnv):
                                          delta_limit=math.radians(self.cfg.delta_limit_deg))
         return self._stepper
 
-    def _noise(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        noise = self._arr.noise[idx]
-        draws = np.zeros((idx.size, 2))
+    @property
+    def _fric_prev(self) -> np.ndarray:
+        """``T_f·δ̇`` [W] of each sub-env at its last step end (a view: writable by index)."""
+        return self._buf.st[:, step_pass.ST_FRIC_PREV]
+
+    def _draw_noise(self, idx: np.ndarray) -> None:
+        """The angle-noise draws [rad] of the next frame of sub-envs ``idx``, into the step pass's arrays."""
+        st, noise = self._buf.st, self._arr.noise[idx]
+        st[idx, step_pass.ST_NOISE_YS] = 0.0
+        st[idx, step_pass.ST_NOISE_D] = 0.0
         # same draws, in the same order, as the single env (ys then δ: one call of two gives
         # the generator's same two numbers); none for an env whose finished episode is being
         # stepped only to be reset (its frame is discarded)
         rngs = self._rngs
         for j in np.flatnonzero((noise > 0) & ~self._skip_noise[idx]).tolist():
-            draws[j] = rngs[idx[j]].standard_normal(2)
-        return noise * draws[:, 0], noise * draws[:, 1]
-
-    def _push(self, idx: np.ndarray | None, X: np.ndarray, cmd: np.ndarray) -> None:
-        """Push the newest frame of sub-envs ``idx`` (None: all, without fancy-indexed copies)."""
-        if idx is None:
-            ny, nd = self._noise(np.arange(self.num_envs)) if self._arr.noise.any() else (0.0, 0.0)
-            f = core.frames(X, self._ix, cmd, self._prev, self._arr, self.cfg, ny, nd)
-            if self.cfg.frame_stack > 1:
-                self._frames[:, :-1] = self._frames[:, 1:]  # numpy buffers the overlap
-            self._frames[:, -1] = f
-            return
-        sub = _Subset(self._arr, idx)
-        ny, nd = self._noise(idx) if self._arr.noise[idx].any() else (0.0, 0.0)
-        f = core.frames(X, self._ix, cmd, self._prev[idx], sub, self.cfg, ny, nd)
-        if self.cfg.frame_stack > 1:
-            self._frames[idx, :-1] = self._frames[idx, 1:]
-        self._frames[idx, -1] = f
+            draws = rngs[idx[j]].standard_normal(2)
+            st[idx[j], step_pass.ST_NOISE_YS], st[idx[j], step_pass.ST_NOISE_D] = noise[j] * draws
 
     def _reset_indices(self, idx: np.ndarray, options: dict | None = None,
                        per_env: list[dict | None] | None = None) -> None:
@@ -170,14 +161,19 @@ class FinFlutterVectorEnv(VectorEnv):
         bs.load_params(idx, self._trajectory_params(idx))
         bs.reset(idx, speeds=a.speed[idx], delta0=np.array([self._scenarios[i].delta0 for i in idx]))
         X = bs.states[idx]
+        buf = self._buf
         self._k[idx] = 0
-        self._prev[idx] = 0.0
         self._n_clipped[idx] = 0
-        self._energy[idx] = 0.0
+        buf.st[idx] = 0.0
+        buf.st[idx, step_pass.ST_CMD] = a.command[idx, 0]
+        self._noisy = bool(a.noise.any())
         self._fric_prev[idx] = core.friction_power(X[:, self._ix.dd], X[:, -1], bs.TP[idx])
-        cmd0 = a.command[idx, 0]
+        noisy = bool(a.noise[idx].any())
         for _ in range(self.cfg.frame_stack):
-            self._push(idx, X, cmd0)
+            if noisy:
+                self._draw_noise(idx)
+            step_pass.push_frames(idx, X, buf.pos, buf.c, buf.frames, buf.st, a.command, self._k, a.speed,
+                                  buf.n_steps)
         if self.render_mode is not None:
             for i in idx[idx < len(self._history)]:
                 self._history[i] = []
@@ -224,7 +220,15 @@ class FinFlutterVectorEnv(VectorEnv):
                                       self.num_envs, idx)
 
     def _obs(self, X: np.ndarray) -> np.ndarray:
-        return core.observation(self._frames, X, self._ix, self.cfg)
+        """The observations of every sub-env from its frames and its state ``X`` (as it is)."""
+        buf = self._buf
+        out = np.empty((self.num_envs, buf.n_obs), np.float32)
+        step_pass.observe(buf.frames, X, buf.scales, buf.c, out)
+        return self._extend_obs(out)
+
+    def _extend_obs(self, obs: np.ndarray) -> np.ndarray:
+        """Hook for subclasses that append observation columns (the semi-active env); identity here."""
+        return obs
 
     def _seed_list(self, seed: int | list[int] | None) -> list[int] | None:
         if seed is None:
@@ -292,42 +296,34 @@ class FinFlutterVectorEnv(VectorEnv):
 
     def _advance(self, actions: np.ndarray):
         """One control step of every env, without autoreset: (obs, reward, term, trunc, values)."""
-        cfg, a_arr, N = self.cfg, self._arr, self.num_envs
+        cfg, a_arr, N, buf = self.cfg, self._arr, self.num_envs, self._buf
         acts = action_batch(actions, N)
         act = acts[:, 0]
-        bad = ~np.isfinite(act) | (act < -1.0) | (act > 1.0)
-        if bad.any():
+        if not np.abs(act).max() <= 1.0:  # (false for NaN too) some actions need a look
+            bad = ~np.isfinite(act) | (act < -1.0) | (act > 1.0)
             for i in np.flatnonzero(bad):
                 act[i], clipped = action_value(float(act[i]), cfg.clip_actions)
                 self._n_clipped[i] += clipped
-        rows = np.arange(N)
-        cmd = a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)]
+        st = buf.st
+        cmd = st[:, step_pass.ST_CMD].copy()  # this step's command (the pass set it last step)
         u_aug, cmd_eff = core.action_inputs(act, cmd, cfg)
+        st[:, step_pass.ST_ACT], st[:, step_pass.ST_UAUG] = act, u_aug
+        if self._noisy:
+            self._draw_noise(self._rows)
         bs = self._stepper
-        X = bs.step(cmd_eff, u_aug)
-        self._k += 1
-        finite = np.isfinite(X.sum(axis=1))  # a row sums to a finite value only if all are finite
-        if not finite.all():  # (or overflowed): decide those rows exactly
-            finite[~finite] = np.isfinite(X[~finite]).all(axis=1)
-        all_finite = bool(finite.all())
-        Xc = X if all_finite else np.where(finite[:, None], X, 0.0)  # not written to below
-        p1 = core.friction_power(Xc[:, self._ix.dd], Xc[:, -1], bs.TP)
-        p_f = 0.5 * (self._fric_prev + p1)
-        self._fric_prev = p1
-        self._energy += p_f * cfg.control_dt
-        terms, reward = core.costs(Xc[:, self._ix.d], Xc[:, self._ix.ys], cmd, p_f, act * act, a_arr, cfg)
-        terminated = bs.diverged | ~finite
-        reward = np.where(terminated, reward - cfg.reward.divergence_penalty, reward)
-        truncated = ~terminated & (self._k >= self._n_steps)
-        self._prev = act.copy()
-        self._push(None, Xc, a_arr.command[rows, np.minimum(self._k, self._n_steps - 1)])
+        obs, reward, flags, vals = buf.outputs(N)
+        kernel = step_pass.step_envs_serial if bs.serial() else step_pass.step_envs
+        kernel(*bs.kernel_args(cmd_eff, u_aug), buf.pos, buf.c, buf.scales, buf.frames, st, self._k,
+               buf.n_steps, a_arr.speed, a_arr.ref_angle, a_arr.guidance, a_arr.command, obs, reward, flags,
+               vals)
+        finite, terminated, truncated = flags
         if self.render_mode is not None:
             self._record(u_aug)
-        vals = {"reward_terms": {k: terms[k] for k in REWARD_KEYS}, "friction_power_w": p_f,
-                "friction_energy_j": self._energy.copy(), "fin_angle_deg": np.degrees(Xc[:, self._ix.d]),
-                "command_deg": np.degrees(cmd), "voltage_aug_v": np.asarray(u_aug, np.float64).copy(),
-                "n_clipped_actions": self._n_clipped.copy(), "t": bs.t.copy(),
-                "substep_s": bs.effective_substep}
+        info = {"reward_terms": {k: vals[step_pass.V_LCO + j] for j, k in enumerate(step_pass.TERM_ROWS)},
+                "friction_power_w": vals[step_pass.V_POWER], "friction_energy_j": vals[step_pass.V_ENERGY],
+                "fin_angle_deg": vals[step_pass.V_FIN_DEG], "command_deg": vals[step_pass.V_CMD_DEG],
+                "voltage_aug_v": vals[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
+                "t": vals[step_pass.V_T], "substep_s": vals[step_pass.V_SUBSTEP]}
         done = terminated | truncated
         reasons = None
         if done.any():
@@ -337,12 +333,11 @@ class FinFlutterVectorEnv(VectorEnv):
                 reasons[i] = ("time limit" if truncated[i] else
                               termination_reason(cfg, bool(finite[i]), float(t_div[i]) if math.isfinite(
                                   t_div[i]) else float(bs.t[i])))
-        obs = self._obs(Xc)
-        reward = reward.astype(np.float64)
+        obs = self._extend_obs(obs)
         if cfg.shaping.mode != "none":
-            vals["reward_unshaped"] = reward
+            info["reward_unshaped"] = reward
             reward = shape(cfg, reward, obs, terminated, truncated, self._k)
-        return obs, reward, terminated, truncated, _StepValues(vals, reasons)
+        return obs, reward, terminated, truncated, _StepValues(info, reasons)
 
     def step(self, actions):
         if self._stepper is None:
@@ -422,13 +417,3 @@ class _StepValues:
 
     def __getitem__(self, key):  # the unmasked arrays, for callers of _advance
         return self.vals[key]
-
-
-class _Subset:
-    """Row view of :class:`~flutter_env.envs.core.ScenarioArrays` (attribute access by index)."""
-
-    def __init__(self, arr: core.ScenarioArrays, idx: np.ndarray):
-        self._a, self._i = arr, idx
-
-    def __getattr__(self, name):
-        return getattr(self._a, name)[self._i]

@@ -136,8 +136,16 @@ def bristle_input(z: float, v: float, params, visc_in_A: float) -> float:
 
 
 @njit(cache=True, fastmath=_FM)
+def friction_torque(z: float, v: float, p) -> float:
+    """Friction torque ``T_f`` [N·m] (Eq. 13) of one trajectory with parameters ``p`` (N_TP,); 0 when off."""
+    if p[TP_ENABLED] == 0.0:
+        return 0.0
+    return friction_torque_of(z, v, p[TP_SIGMA0], p[TP_SIGMA1], p[TP_SIGMA2], p[TP_FC], p[TP_FS], p[TP_VS])
+
+
+@njit(cache=True, fastmath=_FM)
 def friction_torques(z, v, params):
-    """Friction torque ``T_f`` [N·m] (Eq. 13) of each row, 0 where friction is off.
+    """:func:`friction_torque` of each row.
 
     ``z``, ``v`` (N,) bristle states and fin rates; ``params`` (N, N_TP), or (1, N_TP)
     shared by all rows. One compiled loop over the scalar form (no array specialisation).
@@ -145,12 +153,7 @@ def friction_torques(z, v, params):
     out = np.empty(z.shape[0])
     shared = params.shape[0] == 1
     for i in range(z.shape[0]):
-        p = params[0] if shared else params[i]
-        if p[TP_ENABLED] == 0.0:
-            out[i] = 0.0
-        else:
-            out[i] = friction_torque_of(z[i], v[i], p[TP_SIGMA0], p[TP_SIGMA1], p[TP_SIGMA2], p[TP_FC],
-                                        p[TP_FS], p[TP_VS])
+        out[i] = friction_torque(z[i], v[i], params[0] if shared else params[i])
     return out
 
 

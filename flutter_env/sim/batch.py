@@ -224,12 +224,25 @@ class BatchStepper:
         step. Returns the ``(N, n+1)`` state array (the batch's own; copy to keep).
         Diverged trajectories stay frozen until :meth:`reset`.
         """
+        k = self.n_sub if n_substeps is None else int(n_substeps)
+        kernel = kr.step_batch_serial if self.serial(k) else kr.step_batch
+        kernel(*self.kernel_args(cmd, u_aug, t_ext, k))
+        return self.X
+
+    def serial(self, n_substeps: int | None = None) -> bool:
+        """Whether a step of ``n_substeps`` (default: one control step) runs on one thread (small batch)."""
+        return self.N * (self.n_sub if n_substeps is None else n_substeps) < SERIAL_WORK
+
+    def kernel_args(self, cmd=0.0, u_aug=0.0, t_ext=0.0, n_substeps: int | None = None) -> tuple:
+        """The arguments of :func:`kr.step_batch` for one step with these inputs (held over it).
+
+        For a caller that fuses its own per-trajectory work with the substeps in one compiled
+        call (the batched env, :func:`flutter_env.envs.step_pass.step_envs`).
+        """
         self._inputs(cmd, u_aug, t_ext)
         k = self.n_sub if n_substeps is None else int(n_substeps)
-        kernel = kr.step_batch_serial if self.N * k < SERIAL_WORK else kr.step_batch
-        kernel(self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, self._cmd,
-                      self._uaug, self._text, k, self.ip, self.cp, self.SCR)
-        return self.X
+        return (self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, self._cmd, self._uaug,
+                self._text, k, self.ip, self.cp, self.SCR)
 
     def run(self, n_ctrl: int, cmd=0.0, u_aug=0.0, t_ext=0.0, record: str = "delta") -> np.ndarray:
         """Advance ``n_ctrl`` control steps with held inputs in one call; returns ``(N, n_ctrl+1)``.
