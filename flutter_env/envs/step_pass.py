@@ -159,7 +159,9 @@ def observe_row(frames, X, b: int, finite: bool, scales, c, out) -> None:
             m += 1
 
 
-@njit(cache=True)
+# (inlined: a call with array arguments inside the parallel loop pays reference counts on arrays
+# shared by both threads, measured to cost more than the pass itself)
+@njit(cache=True, inline="always")
 def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, st, k, n_steps: int,
                speed, ref_angle, guidance, command, obs, reward, flags, vals) -> None:
     """Everything env ``b`` computes from its new state ``X[b]`` after a control step (module docstring).
@@ -170,11 +172,14 @@ def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, 
     ``obs[b]``, ``reward[b]``, ``flags[:, b]`` and ``vals[:, b]`` written.
     """
     n_x = X.shape[1]
-    finite = True
+    total = 0.0
     for j in range(n_x):
-        if not math.isfinite(X[b, j]):
-            finite = False
-            break
+        total += X[b, j]
+    finite = math.isfinite(total)  # a row sums to a finite value only if all its entries are finite
+    if not finite:  # (or the sum overflowed): decide exactly
+        finite = True
+        for j in range(n_x):
+            finite = finite and math.isfinite(X[b, j])
     k[b] += 1
     v = _entry(X, b, pos[P_DD], finite)
     p1 = kr.friction_torque(_entry(X, b, n_x - 1, finite), v, TP[b]) * v
@@ -201,7 +206,7 @@ def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, 
     vals[V_POWER, b], vals[V_ENERGY, b] = p_f, st[b, ST_ENERGY]
     vals[V_FIN_DEG, b], vals[V_CMD_DEG, b] = delta * RAD_TO_DEG, cmd * RAD_TO_DEG
     vals[V_UAUG, b], vals[V_T, b] = st[b, ST_UAUG], t
-    vals[V_SUBSTEP, b] = c[C_SUBSTEP] / 2.0 ** TP[b, kr.TP_REF]  # the step's integration step [s]
+    vals[V_SUBSTEP, b] = c[C_SUBSTEP] / (1 << int(TP[b, kr.TP_REF]))  # the step's integration step [s]
 
 
 # ----------------------------------------------------------------------------- drivers
