@@ -36,6 +36,7 @@ from numba import njit, prange
 
 from flutter_env.envs.core import N_FRAME, RATE_SCALE
 from flutter_env.envs.rewards import cost_terms, weighted_reward
+from flutter_env.model.jit import parallel_and_serial
 from flutter_env.sim import _kernels as kr
 
 RAD_TO_DEG = 180.0 / math.pi  # NumPy's np.degrees and math.degrees multiply by this constant
@@ -221,10 +222,9 @@ def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, c
 
 
 #: One control step of every sub-env, physics (:func:`flutter_env.sim._kernels.advance`, as
-#: :func:`~flutter_env.sim._kernels.step_batch`) then :func:`finish_row`, in parallel over the envs.
-step_envs = njit(cache=True, parallel=True)(_step_envs)
-#: :func:`step_envs` on one thread (small batches: no thread wake-up).
-step_envs_serial = njit(cache=True)(_step_envs)
+#: :func:`~flutter_env.sim._kernels.step_batch`) then :func:`finish_row`, in parallel over the envs;
+#: and the same on one thread (small batches: no thread wake-up).
+step_envs, step_envs_serial = parallel_and_serial(_step_envs)
 
 
 @njit(cache=True)

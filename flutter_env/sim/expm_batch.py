@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from flutter_env.model.jit import parallel_and_serial
+
 #: ``θ_m``: largest ``‖M‖₁`` for which the degree-``m`` Padé approximant is exact to round-off.
 _THETA = np.array([1.495585217958292e-2, 2.539398330063230e-1, 9.504178996162932e-1,
                    2.097847961257068e0, 5.371920351148152e0])
@@ -272,7 +274,6 @@ def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
 
 #: :func:`_mode_sets` over every core, and on one thread (a few speeds: no thread wake-up, which
 #: on a busy machine costs more than the work).
-mode_sets = njit(cache=True, parallel=True)(_mode_sets)
-mode_sets_serial = njit(cache=True)(_mode_sets)
+mode_sets, mode_sets_serial = parallel_and_serial(_mode_sets)
 #: Fewest new speeds of one call worth the parallel :data:`mode_sets`.
 PARALLEL_SPEEDS = 8
