@@ -18,6 +18,7 @@ default the base's), e.g. ``{"model": "dahl"}`` for a Dahl sheet with Table 3's
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import lru_cache
 
 from flutter_env.errors import ParameterError
 from flutter_env.model.friction import FRICTION_MODELS, LUGRE_NAMES, TABLE4_RANGES, LuGreParams
@@ -53,6 +54,12 @@ def friction_design(design: str | dict, base: LuGreParams | None = None) -> LuGr
     if design not in DESIGN_FACTORS:
         raise ParameterError(f"friction design must be one of {tuple(DESIGN_FACTORS)} or a mapping "
                              f"(got {design!r})")
+    return _named_design(design, base)
+
+
+@lru_cache(maxsize=64)
+def _named_design(design: str, base: LuGreParams) -> LuGreParams:
+    """:func:`friction_design` of a named design (frozen values: cached, drawn at every reset)."""
     factors = DESIGN_FACTORS[design]
     if factors is None:
         return replace(base, enabled=False)
