@@ -3,7 +3,8 @@
 The physics is :class:`~flutter_env.model.assembly.FinActuatorSystem` advanced by the
 fast integrator (:class:`~flutter_env.sim.fast.FastStepper`); this module maps actions,
 observations, rewards and episode logic onto it (the arithmetic is shared with the
-batched env in :mod:`flutter_env.envs.core`).
+batched env in :mod:`flutter_env.envs.core` and the compiled step pass
+:mod:`flutter_env.envs.step_pass`).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ One frame holds, in :data:`FRAME_NAMES` order: actuator-output sensor angle and 
 fin-shaft angle and rate, motor current / i_max, command, PID error (command - sensor
 angle), previous action, flight speed / ``speed_max``. Angles are in units of
 ``obs_angle_deg`` (:func:`angle_unit`), rates in units of that angle times
-:data:`RATE_SCALE` (:func:`rate_unit`). :func:`flutter_env.envs.core.frames` writes it;
+:data:`RATE_SCALE` (:func:`rate_unit`). :func:`flutter_env.envs.step_pass.push_frame` writes it;
 controllers and training code read it back through the names here.
 """
 

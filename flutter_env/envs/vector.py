@@ -1,9 +1,10 @@
 """Natively batched environment on the fast integrator's batch kernel.
 
 :class:`FinFlutterVectorEnv` advances ``num_envs`` fin–actuator systems with one
-compiled call per control step (:class:`~flutter_env.sim.batch.BatchStepper`) and
-computes observations and rewards with the same vectorised code as the single env
-(:mod:`flutter_env.envs.core`). Sub-environment ``i`` reset with seed ``s`` draws its
+compiled call per control step: the batch kernel's substeps
+(:class:`~flutter_env.sim.batch.BatchStepper`) fused with the per-step arithmetic that the
+single env runs too (observations, rewards, flags, info values:
+:func:`flutter_env.envs.step_pass.step_envs`). Sub-environment ``i`` reset with seed ``s`` draws its
 scenarios from the same generator as ``FinFlutterEnv`` reset with seed ``s + i``, so
 the two match step for step (``SyncVectorEnv`` of the single env, in every autoreset mode).
 
