@@ -65,6 +65,7 @@ from flutter_env.envs.fin_flutter import (
     shape,
     termination_reason,
 )
+from flutter_env.envs.noise import NormalStreams
 from flutter_env.envs.scenario import draw_scenario
 from flutter_env.errors import ParameterError
 from flutter_env.model.friction import LUGRE_NAMES
@@ -104,6 +105,8 @@ class FinFlutterVectorEnv(VectorEnv):
         N = num_envs
         self._arr = core.ScenarioArrays.empty(N, self._n_steps)
         self._rngs = [seeding.np_random(None)[0] for _ in range(N)]
+        # the noise draws of each sub-env, an episode's worth per call (same values, same order)
+        self._normals = NormalStreams(self._rngs, 2 * (self.cfg.n_steps + self.cfg.frame_stack))
         self._stepper = None
         # frames, friction power and energy, previous action, step counts: the step pass's arrays
         self._buf = step_pass.Buffers(N, self.cfg, self._ix, self.system.layout.n_full)
@@ -138,16 +141,16 @@ class FinFlutterVectorEnv(VectorEnv):
 
     def _draw_noise(self, idx: np.ndarray) -> None:
         """The angle-noise draws [rad] of the next frame of sub-envs ``idx``, into the step pass's arrays."""
-        st, noise = self._buf.st, self._arr.noise[idx]
+        st, noise = self._buf.st, self._arr.noise
         st[idx, step_pass.ST_NOISE_YS] = 0.0
         st[idx, step_pass.ST_NOISE_D] = 0.0
-        # same draws, in the same order, as the single env (ys then δ: one call of two gives
-        # the generator's same two numbers); none for an env whose finished episode is being
-        # stepped only to be reset (its frame is discarded)
-        rngs = self._rngs
-        for j in np.flatnonzero((noise > 0) & ~self._skip_noise[idx]).tolist():
-            draws = rngs[idx[j]].standard_normal(2)
-            st[idx[j], step_pass.ST_NOISE_YS], st[idx[j], step_pass.ST_NOISE_D] = noise[j] * draws
+        # same draws, in the same order, as the single env (ys then δ); none for an env whose
+        # finished episode is being stepped only to be reset (its frame is discarded)
+        sel = idx[(noise[idx] > 0) & ~self._skip_noise[idx]]
+        if sel.size:
+            draws = self._normals.pairs(sel)
+            st[sel, step_pass.ST_NOISE_YS] = noise[sel] * draws[:, 0]
+            st[sel, step_pass.ST_NOISE_D] = noise[sel] * draws[:, 1]
 
     def _reset_indices(self, idx: np.ndarray, options: dict | None = None,
                        per_env: list[dict | None] | None = None) -> None:
@@ -155,6 +158,7 @@ class FinFlutterVectorEnv(VectorEnv):
         base_fr = self.system.params.friction
         for i in idx:
             opts = {**(options or {}), **((per_env[i] if per_env is not None else None) or {})}
+            self._normals.sync(i)  # the generator as one-at-a-time noise draws left it
             sc = draw_scenario(self.cfg, self._rngs[i], base_fr, opts)
             self._scenarios[i] = sc
             self._arr.put(int(i), sc, self.cfg)
@@ -273,7 +277,7 @@ class FinFlutterVectorEnv(VectorEnv):
         idx = np.flatnonzero(mask)
         if seeds is not None:
             for i in idx:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
+                self._normals.replace(i, seeding.np_random(seeds[i])[0])
         self._reset_indices(idx, opts, per_env)
         self._autoreset[idx] = False
         return self._obs(self._stepper.states), self._reset_info(idx)
