@@ -14,7 +14,8 @@ def test_blocks_match_one_at_a_time_draws_across_refills_syncs_and_reseeds():
         for _ in range(int(plan.integers(0, 9))):  # 0..8 frames: within, at and beyond a block
             rows = np.flatnonzero(plan.random(n) < 0.7)
             got = streams.pairs(rows)
-            want = np.array([[ref[i].standard_normal(), ref[i].standard_normal()] for i in rows]).reshape(-1, 2)
+            want = np.array([[ref[i].standard_normal(), ref[i].standard_normal()] for i in rows])
+            want = want.reshape(-1, 2)
             np.testing.assert_array_equal(got, want)
         for i in range(n):  # a reset: the generator serves a scenario draw
             streams.sync(i)
