@@ -55,9 +55,11 @@ import yaml
 from agents.resume import resume_model
 from agents.runfiles import activation
 from agents.training import make_callbacks, planned_timesteps, save_model_files, warm_up_kernels
+from agents.wrappers import check_wrappers
 from flutter_env.errors import OutputError, ParameterError
 
 ALGOS = ("ppo", "sac", "td3")
+EVAL_PROTOCOLS = ("full", "reduced", "v2", "v2-reduced")  # v1's (agents/protocol.md), v2's (protocol_v2.md)
 DEFAULT_CONFIG = "configs/ppo_light_friction.yaml"
 
 
@@ -86,7 +88,7 @@ class Args:
     evaluate: bool = True
     """run the benchmark protocol on the trained policy at the end (--no-evaluate to skip)"""
     eval_protocol: str | None = None
-    """final evaluation protocol: full | reduced (default: the config's ``evaluation.protocol``)"""
+    """final evaluation: full | reduced (protocol v1), v2 | v2-reduced (default: evaluation.protocol)"""
     progress_bar: bool = True
     """show a progress bar (--no-progress-bar to hide)"""
     torch_threads: int = 1
@@ -132,7 +134,7 @@ def parse_args(argv: list[str] | None = None) -> Args:
             if f.name == "algo":
                 kw["choices"] = ALGOS
             if f.name == "eval_protocol":
-                kw["choices"] = ("full", "reduced")
+                kw["choices"] = EVAL_PROTOCOLS
             ap.add_argument(flag, **kw)
     ns = ap.parse_args(argv)
     return Args(**vars(ns))
@@ -213,6 +215,7 @@ def _resolve(args: Args, raw: dict) -> dict:
         },
         "budget": raw.get("budget", {}),
         "reward_shaping": raw.get("reward_shaping", {}),  # pre-0.2 form: see legacy_shaping
+        "wrappers": copy.deepcopy(raw.get("wrappers") or {}),  # training-side options: agents/wrappers.py
         "source_config": str(args.config),
     }
     if args.seed is not None:
@@ -227,32 +230,44 @@ def _resolve(args: Args, raw: dict) -> dict:
     for item in args.set:
         k, v = parse_override(item)
         set_dotted(cfg, k, v)
+    check_wrappers(cfg["wrappers"])
     return legacy_shaping(cfg)
 
 
 # ----------------------------------------------------------------------------- building blocks
 def make_env(cfg: dict, n_envs: int, seed: int, run_dir: Path | None = None, monitor_name: str = "train",
              score_unshaped: bool = False):
-    """SB3 VecEnv over the batched env (+ VecMonitor logs in run_dir/monitor).
+    """SB3 VecEnv over the batched env, with the config's ``wrappers`` (``agents/wrappers.py``: rate
+    noise, score-aligned reward, residual on a baseline, speed curriculum), + VecMonitor logs in
+    run_dir/monitor. The training env's speed curriculum (or None) is its ``curriculum`` attribute.
 
     ``score_unshaped`` (the evaluation env): VecMonitor, hence ``evaluate_policy`` and the
     best-model choice, sums the env's weighted reward (``info["reward_unshaped"]`` of a shaped
     env such as the benchmark id), as runs of the pre-0.2 configs did (their transform sat
-    above the VecMonitor), so that the same config picks the same best model.
+    above the VecMonitor), so that the same config picks the same best model; with the
+    score-aligned reward it sums that one (the training objective) and has no curriculum.
     """
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from flutter_env.envs.sb3 import SB3VecEnv
+    from agents.wrappers import base_vec_env, wrap_training_env
 
-    venv = SB3VecEnv(cfg["env_id"], n_envs, **cfg["env_kwargs"])
+    venv = base_vec_env(cfg["env_id"], n_envs, cfg["env_kwargs"])
     venv.seed(seed)
-    if score_unshaped and venv.venv.cfg.shaping.mode != "none":
+    wrappers = cfg.get("wrappers") or {}
+    shaped = venv.venv.cfg.shaping.mode != "none"
+    try:
+        venv, curriculum = wrap_training_env(venv, wrappers, seed, training=not score_unshaped)
+    except ValueError as exc:
+        raise SystemExit(f"train.py: error: {exc}") from None
+    if score_unshaped and shaped and wrappers.get("aligned_reward") is None:
         venv = UnshapedReward(venv)
     fname = None
     if run_dir is not None:
         (run_dir / "monitor").mkdir(parents=True, exist_ok=True)
         fname = str(run_dir / "monitor" / monitor_name)
-    return VecMonitor(venv, filename=fname, info_keywords=("friction_energy_j",))
+    mon = VecMonitor(venv, filename=fname, info_keywords=("friction_energy_j",))
+    mon.curriculum = curriculum
+    return mon
 
 
 def UnshapedReward(venv):  # noqa: N802 — lazy SB3 import
@@ -461,10 +476,15 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
     history = TrainingHistory(run_dir / "training.json")
     history.start(cmdline, start, planned)
     callbacks, run_cb = make_callbacks(cfg, run_dir, eval_env, n_envs, args.progress_bar, planned, history)
-    if extra_callbacks:
+    more = list(extra_callbacks or [])
+    if venv.curriculum is not None:
+        from agents.wrappers import CurriculumCallback
+
+        more.insert(0, CurriculumCallback(venv.curriculum, planned))
+    if more:
         from stable_baselines3.common.callbacks import CallbackList
 
-        callbacks = CallbackList([callbacks, *extra_callbacks])
+        callbacks = CallbackList([callbacks, *more])
 
     def on_sigint(signum, frame):  # first Ctrl-C: stop at the next step, cleanly; second: now
         signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -530,6 +550,8 @@ def run_evaluation(run_dir: Path, cfg: dict, progress: bool = True) -> dict:
     from agents.evaluate import Protocol, baseline_controllers, evaluate, reduced_protocol
 
     ev = cfg["evaluation"]
+    if str(ev.get("protocol")).startswith("v2"):
+        return run_evaluation_v2(run_dir, cfg)
     protocol = reduced_protocol() if ev.get("protocol") == "reduced" else Protocol()
     if ev.get("seeds"):
         protocol = replace(protocol, seeds=tuple(ev["seeds"]))
@@ -553,6 +575,30 @@ def run_evaluation(run_dir: Path, cfg: dict, progress: bool = True) -> dict:
     print(
         f"evaluation ({time.perf_counter() - t0:.0f} s): {run_dir / 'eval' / 'results.md'}", file=sys.stderr
     )
+    return res
+
+
+def run_evaluation_v2(run_dir: Path, cfg: dict) -> dict:
+    """Protocol v2 (``agents/protocol_v2.md``) on the trained policy into run_dir/eval_v2/results_v2.json."""
+    from agents.benchmark.protocol_v2 import ProtocolV2, reduced_protocol_v2
+    from agents.controllers import load_run
+    from agents.evaluate_v2 import evaluate_controller_v2
+    from flutter_env.io import write_text
+    from flutter_env.strict_json import dumps
+
+    ev = cfg["evaluation"]
+    protocol = reduced_protocol_v2() if ev.get("protocol") == "v2-reduced" else ProtocolV2()
+    which = ev.get("which", "best")
+    ctrl = load_run(run_dir, which=which if which in ("best", "final") else "best")
+    res = evaluate_controller_v2(ctrl, protocol)
+    command = f"train.py final protocol-v2 evaluation of {run_dir}"
+    write_text(run_dir / "eval_v2" / "results_v2.json",
+               dumps({"protocol": protocol.to_dict(), "command": command, "controllers": {ctrl.name: res}},
+                     indent=1) + "\n")
+    s = res["summary"]
+    print(f"protocol v2 ({res['wall_s']:.0f} s): worst-case LCO-free {s['lco_free_worst_m_s']['mean']:g} "
+          f"m/s, service friction power {s['friction_power_service_w']['mean']:.4g} W, held-out LCO-free "
+          f"{res['held_out']['lco_free_worst_m_s']['mean']:g} m/s -> {run_dir / 'eval_v2'}", file=sys.stderr)
     return res
 
 

@@ -112,6 +112,15 @@ class Controller:
         """Actions ``(N, n_actions)`` in ``[-1, 1]`` for observations ``(N, n_obs)``."""
         raise NotImplementedError
 
+    def applied(self, actions: np.ndarray) -> None:
+        """Told, after :meth:`act`, the actions ``(N, n_actions)`` actually applied (a residual policy
+        on top, :mod:`agents.residual`, changes them); a controller with an internal model uses
+        them, the others ignore them."""
+
+    def reset_rows(self, rows: np.ndarray) -> None:
+        """Rows ``rows`` of the batch start new episodes (a training env's autoreset): a stateful
+        controller forgets their state; the next :meth:`act` starts them afresh."""
+
     def describe(self) -> dict[str, Any]:
         """JSON-able description (name, design, parameters) for the results file."""
         return {
@@ -302,38 +311,69 @@ class LQGAugment(Controller):
             self._model_of = env_info.system.params
             self._cache.clear()
         self._xhat: np.ndarray | None = None  # predicted state x̂_{k|k-1}, initialised at the first obs
-        self._speed_key: np.ndarray | None = None
+        self._fresh: np.ndarray | None = None  # rows whose estimate starts at the next observation
+        self._pending: tuple | None = None  # (x̂_{k|k}, command, applied action) awaiting the time update
 
-    def _stack(self, speeds: np.ndarray) -> None:
-        keys = np.round(speeds / self.speed_step) * self.speed_step
+    def _init_rows(self, rows: np.ndarray, sig: dict[str, np.ndarray], n_envs: int) -> None:
+        """Gains at the rows' flight speeds; their estimate starts on the measured fin angle."""
+        keys = np.round(sig["speed"][rows] / self.speed_step) * self.speed_step
         mats = [self.gains(k) for k in keys]
-        self._Ad = np.stack([m["Ad"] for m in mats])
-        self._Bc = np.stack([m["Bc"] for m in mats])
-        self._K = np.stack([m["K"] for m in mats])
-        self._L = np.stack([m["L"] for m in mats])
-        self._C = mats[0]["C"]
-        self._speed_key = keys
+        if self._xhat is None or self._xhat.shape[0] != n_envs:
+            n = mats[0]["Ad"].shape[0]
+            self._Ad, self._Bc = np.zeros((n_envs, n, n)), np.zeros((n_envs, n, 2))
+            self._K, self._L = np.zeros((n_envs, n)), np.zeros((n_envs, n, len(MEASURED)))
+            self._xhat = np.zeros((n_envs, n))
+            self._C = mats[0]["C"]
+        for j, r in enumerate(rows):
+            self._Ad[r], self._Bc[r], self._K[r], self._L[r] = (mats[j][k] for k in ("Ad", "Bc", "K", "L"))
+        self._xhat[rows] = 0.0
+        # start the estimate on the measured fin angle (the rest of the actuator at rest)
+        self._xhat[rows, self._model.idx["delta"]] = sig["delta"][rows]
+
+    def reset_rows(self, rows: np.ndarray) -> None:
+        if self._fresh is not None:
+            self._fresh[np.asarray(rows, dtype=np.int64)] = True
+
+    def applied(self, actions: np.ndarray) -> None:
+        if self._pending is not None:
+            self._pending = (*self._pending[:2], np.asarray(actions, dtype=np.float64)[:, 0])
+
+    def _time_update(self) -> None:
+        """x̂_{k+1|k} from x̂_{k|k} and the inputs applied over the step (the clipped voltage)."""
+        xf, cmd, a = self._pending
+        u_applied, _ = action_inputs(np.clip(a, -1.0, 1.0), cmd, self.env_info.config)  # the env's mapping
+        inp = np.stack([cmd, u_applied], axis=1)
+        self._xhat = np.einsum("nij,nj->ni", self._Ad, xf) + np.einsum("nij,nj->ni", self._Bc, inp)
+        self._pending = None
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         info = self.env_info
         sig = physical(last_frame(obs, info.config), info.config, info.system)
         y = np.stack([sig[k] for k in MEASURED], axis=1)
         N = obs.shape[0]
+        if self._pending is not None:
+            self._time_update()
         if self._xhat is None or self._xhat.shape[0] != N:
-            self._stack(sig["speed"])
-            n = self._Ad.shape[1]
-            self._xhat = np.zeros((N, n))
-            # start the estimate on the measured fin angle (the rest of the actuator at rest)
-            self._xhat[:, self._model.idx["delta"]] = sig["delta"]
-        # measurement update, control, time update
+            self._init_rows(np.arange(N), sig, N)
+            self._fresh = np.zeros(N, bool)
+        elif self._fresh.any():
+            self._init_rows(np.flatnonzero(self._fresh), sig, N)
+            self._fresh[:] = False
+        # measurement update and control; the time update waits for the applied action (applied())
         innov = y - self._xhat @ self._C.T
         xf = self._xhat + np.einsum("nij,nj->ni", self._L, innov)
         u = np.einsum("ni,ni->n", self._K, xf)
         a = np.clip(u / self.max_voltage, -1.0, 1.0)
-        u_applied, _ = action_inputs(a, sig["cmd"], info.config)  # the env's mapping (voltage mode)
-        inp = np.stack([sig["cmd"], u_applied], axis=1)
-        self._xhat = np.einsum("nij,nj->ni", self._Ad, xf) + np.einsum("nij,nj->ni", self._Bc, inp)
+        self._pending = (xf, sig["cmd"], a)
+        self._u = u
         return a[:, None]
+
+    def estimate(self) -> np.ndarray:
+        """The filtered state estimate x̂_{k|k} of the last :meth:`act` in units of the design's
+        state scales (a fin motion of ``weights.scale_deg``), and the unclipped LQR voltage over
+        ``max_voltage``: ``(N, n_states + 1)``."""
+        sc = self._model.state_scales(math.radians(self.weights.scale_deg))[: self._xhat.shape[1]]
+        return np.concatenate([self._pending[0] / sc, (self._u / self.max_voltage)[:, None]], axis=1)
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -529,7 +569,7 @@ def load_run(run_dir: str | Path, which: str = "best", name: str | None = None,
     norm_obs = bool((cfg.get("normalize") or {}).get("norm_obs", False))
     stats = files["stats"] or (files["pickle"] if allow_pickle or norm_obs else None)
     env_kwargs, design = run_environment(cfg)
-    return SB3Policy(
+    policy = SB3Policy(
         model,
         stats,
         design=design,
@@ -538,3 +578,12 @@ def load_run(run_dir: str | Path, which: str = "best", name: str | None = None,
         algo=algo,
         allow_pickle=allow_pickle,
     )
+    residual = (cfg.get("wrappers") or {}).get("residual")
+    if residual:  # trained as a residual on a baseline (agents/residual.py): evaluated the same way
+        from agents.residual import ResidualPolicy
+
+        try:
+            return ResidualPolicy(policy, residual, name=policy.name)
+        except ValueError as exc:
+            raise RunFolderError(f"run config: {exc}") from None
+    return policy

@@ -61,6 +61,7 @@ def _load_board(path: Path) -> list[dict]:
 _KIND_OF_CLASS = {
     "ZeroAction": "passive",
     "SB3Policy": "rl",
+    "ResidualPolicy": "rl",
     "LatchedSheet": "semi-active",
     "SpeedScheduledSheet": "semi-active",
 }

@@ -126,7 +126,24 @@ def env_spaces(cfg: dict):
         raise RunFolderError(f"run config: unknown env_id {env_id!r}") from None
     except TypeError as exc:
         raise RunFolderError(f"run config: bad env_kwargs ({exc})") from None
-    return observation_space(ecfg, build_system(ecfg)), spaces.Box(-1.0, 1.0, (1,), np.float32)
+    system = build_system(ecfg)
+    obs = observation_space(ecfg, system)
+    n_obs, n_act = obs.shape[0], 1
+    from agents.wrappers import is_semi_active
+
+    if is_semi_active(str(env_id)):  # the preload ratio observed, (voltage, preload) acted on
+        n_obs, n_act = n_obs + 1, 2
+    try:
+        from agents.residual import Residual, residual_settings
+
+        res = residual_settings((cfg.get("wrappers") or {}).get("residual"))
+        if res is not None:  # the baseline's features appended (agents/residual.py)
+            n_obs += Residual(res).n_features(system.layout.n_lin)
+    except ValueError as exc:
+        raise RunFolderError(f"run config: {exc}") from None
+    if n_obs != obs.shape[0]:
+        obs = spaces.Box(-np.float32(ecfg.obs_clip), np.float32(ecfg.obs_clip), (n_obs,), np.float32)
+    return obs, spaces.Box(-1.0, 1.0, (n_act,), np.float32)
 
 
 def _policy_class(cfg: dict):

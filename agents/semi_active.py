@@ -26,6 +26,11 @@ from agents.controllers import Controller, EnvInfo, last_frame, physical
 from flutter_env.model.preload import PreloadActuatorParams
 
 
+def highpass_gain(corner_hz: float, dt: float) -> float:
+    """``a`` of the backward-Euler first-order high-pass ``y_k = a·(y_{k-1} + x_k − x_{k-1})``."""
+    return 1.0 / (1.0 + 2 * math.pi * corner_hz * dt)
+
+
 class _SemiActive(Controller):
     """Shared parts: the wrapped voltage controller, the preload levels, the action column."""
 
@@ -55,6 +60,14 @@ class _SemiActive(Controller):
         super().reset(env_info)
         if self.voltage is not None:
             self.voltage.reset(env_info)
+
+    def applied(self, actions: np.ndarray) -> None:
+        if self.voltage is not None:
+            self.voltage.applied(np.asarray(actions)[:, :1])
+
+    def reset_rows(self, rows: np.ndarray) -> None:
+        if self.voltage is not None:
+            self.voltage.reset_rows(rows)
 
     def _voltage(self, obs: np.ndarray) -> np.ndarray:
         if self.voltage is None:
@@ -121,16 +134,26 @@ class LatchedSheet(_SemiActive):
         super().reset(env_info)
         self._latched = None
 
+    def reset_rows(self, rows: np.ndarray) -> None:
+        super().reset_rows(rows)
+        if self._latched is not None:
+            self._fresh[np.asarray(rows, dtype=np.int64)] = True
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         dt = self.env_info.config.control_dt
         rate = self._signals(obs)["delta_dot"]  # rad/s
         N = obs.shape[0]
         if self._latched is None or self._latched.shape[0] != N:
             self._latched = np.zeros(N, bool)
+            self._fresh = np.ones(N, bool)
             self._hp = np.zeros(N)
-            self._prev = rate.copy()
             self._ms = np.zeros(N)
-        a_hp = 1.0 / (1.0 + 2 * math.pi * self.highpass_hz * dt)  # backward-Euler first-order high-pass
+            self._prev = np.zeros(N)
+        if self._fresh.any():  # a new episode: the detector starts at rest on its first observation
+            f = self._fresh
+            self._latched[f], self._hp[f], self._ms[f], self._prev[f] = False, 0.0, 0.0, rate[f]
+            self._fresh[:] = False
+        a_hp = highpass_gain(self.highpass_hz, dt)
         self._hp = a_hp * (self._hp + rate - self._prev)
         self._prev = rate.copy()
         a_ms = dt / self.window_s

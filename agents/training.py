@@ -64,7 +64,7 @@ def planned_timesteps(cfg: dict, start: int, total: int) -> tuple[int, str]:
 
 def warm_up_kernels(cfg: dict) -> None:
     """Compile the env's numba kernels before training, and say so (cached after the first run)."""
-    from flutter_env.envs.sb3 import SB3VecEnv
+    from agents.wrappers import base_vec_env
 
     print(
         "train.py: compiling the env's numba kernels (first run only; cached afterwards) ...",
@@ -73,10 +73,10 @@ def warm_up_kernels(cfg: dict) -> None:
         flush=True,
     )
     t0 = time.perf_counter()
-    env = SB3VecEnv(cfg["env_id"], 1, **cfg["env_kwargs"])
+    env = base_vec_env(cfg["env_id"], 1, cfg["env_kwargs"])
     env.seed(0)
     env.reset()
-    env.step(np.zeros((1, 1), np.float32))
+    env.step(np.zeros((1, *env.action_space.shape), np.float32))
     env.close()
     print(f" ready in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
 

@@ -52,7 +52,7 @@ BASELINES_V2: dict[str, Any] = {
 
 def kind_of(controller: Controller) -> str:
     """``rl`` | ``semi-active`` | ``passive`` | ``classical`` (the leaderboard's ``kind``)."""
-    if type(controller).__name__ == "SB3Policy":
+    if type(controller).__name__ in ("SB3Policy", "ResidualPolicy"):
         return "rl"
     if int(getattr(controller, "n_actions", 1)) == 2:
         return "semi-active"

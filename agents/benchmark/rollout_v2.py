@@ -119,15 +119,40 @@ class RolloutV2:
     meta: dict = field(default_factory=dict)
 
 
+def rate_noise_layout(cfg, rate_noise_deg_s: float) -> tuple[float, list[tuple[int, int, int]]]:
+    """(σ in observation units, [(sensor-rate column, fin-rate column, frame age) per frame])."""
+    from flutter_env.envs.observation import column, rate_unit
+
+    fs = cfg.frame_stack
+    sigma = float(np.radians(rate_noise_deg_s) / rate_unit(cfg.obs_angle_deg))
+    return sigma, [(column("sensor_rate", fs, j), column("fin_rate", fs, j), fs - 1 - j) for j in range(fs)]
+
+
+def drive_power(system, cfg, X0: np.ndarray, X: np.ndarray, cmd: np.ndarray, action: np.ndarray):
+    """The motor drive over one control step from state ``X0`` to ``X`` with the voltage action
+    ``action`` and guidance command ``cmd`` [rad]: ``(u_cmd, lo, hi, u_m, p_el)`` — the drive's
+    demanded voltage, its current-limited bounds and applied voltage [V] (the clip at the step's
+    start: the held inputs of the step) and the electrical power ``u_m·ī`` [W]."""
+    from flutter_env.envs.core import action_inputs
+    from flutter_env.model.assembly import IN_CMD, IN_UAUG
+    from flutter_env.model.motor import voltage_limits
+
+    ix, mo = system.idx, system.params.motor
+    c_row, d_row = system.u_cmd_row
+    u_aug, cmd_eff = action_inputs(action, cmd, cfg)
+    with np.errstate(invalid="ignore", over="ignore"):
+        u_cmd = X0[:, : system.layout.n_lin] @ c_row + d_row[IN_CMD] * cmd_eff + d_row[IN_UAUG] * u_aug
+        lo, hi = voltage_limits(X0[:, ix["omega0"]], mo.u_max, mo.current_headroom, mo.Ce)
+        u_m = np.minimum(np.maximum(u_cmd, lo), hi)
+        p_el = u_m * 0.5 * (X0[:, ix["i"]] + X[:, ix["i"]])
+    return u_cmd, lo, hi, u_m, p_el
+
+
 class RateNoise:
     """White noise on the observed rates, one stream per case (``seed``), kept with its frame."""
 
     def __init__(self, cases: list[dict], n_steps: int, cfg, rate_noise_deg_s: float):
-        from flutter_env.envs.observation import column, rate_unit
-
-        fs = cfg.frame_stack
-        self.sigma = float(np.radians(rate_noise_deg_s) / rate_unit(cfg.obs_angle_deg))  # obs units
-        self.cols = [(column("sensor_rate", fs, j), column("fin_rate", fs, j), fs - 1 - j) for j in range(fs)]
+        self.sigma, self.cols = rate_noise_layout(cfg, rate_noise_deg_s)  # σ in obs units
         self.clip = cfg.obs_clip
         self.draws = (
             np.stack(
@@ -163,10 +188,6 @@ def rollout_v2(controller: Controller, cases: list[dict], protocol: ProtocolV2) 
     """Run ``controller`` on every case in one batch under protocol v2."""
     from gymnasium.vector import AutoresetMode
 
-    from flutter_env.envs.core import action_inputs
-    from flutter_env.model.assembly import IN_CMD, IN_UAUG
-    from flutter_env.model.motor import voltage_limits
-
     t0 = time.perf_counter()
     env_id, cfg = env_config_v2(protocol, controller)
     N, T = len(cases), cfg.n_steps
@@ -182,8 +203,6 @@ def rollout_v2(controller: Controller, cases: list[dict], protocol: ProtocolV2) 
     noise = RateNoise(cases, T, cfg, protocol.rate_noise_deg_s)
     obs = noise.apply(obs, 0)
     ix = system.idx
-    c_row, d_row = system.u_cmd_row
-    n_lin = system.layout.n_lin
     mo = system.params.motor
     n_act = 2 if semi else 1
     f64 = {k: np.zeros((T, N)) for k in ("delta", "cmd", "pf", "pel", "ppre", "i", "rate")}
@@ -209,13 +228,7 @@ def rollout_v2(controller: Controller, cases: list[dict], protocol: ProtocolV2) 
         live = ~done
         alive[k] = live
         X = venv.states
-        u_aug, cmd_eff = action_inputs(a[:, 0], cmd, cfg)
-        with np.errstate(invalid="ignore", over="ignore"):
-            # the drive's clip at the step's start (the held inputs of the step)
-            u_cmd = X0[:, :n_lin] @ c_row + d_row[IN_CMD] * cmd_eff + d_row[IN_UAUG] * u_aug
-            lo, hi = voltage_limits(X0[:, ix["omega0"]], mo.u_max, mo.current_headroom, mo.Ce)
-            u_m = np.minimum(np.maximum(u_cmd, lo), hi)
-            p_el = u_m * 0.5 * (X0[:, ix["i"]] + X[:, ix["i"]])
+        u_cmd, lo, hi, u_m, p_el = drive_power(system, cfg, X0, X, cmd, a[:, 0])
         sup = np.isclose(np.abs(u_m), mo.u_max, rtol=1e-9, atol=0.0)
         vlim[k] = live & sup
         ilim[k] = live & ~sup & ((u_cmd >= hi) | (u_cmd <= lo))

@@ -125,3 +125,60 @@ def shaped_reward(reward: np.ndarray, fin_rate_obs: np.ndarray, rate_unit: float
         return np.where(terminated, 0.0, 1.0 / (1.0 + c))
     r = -np.log1p(c) if shaping.mode == "log" else -np.minimum(c, shaping.clip)
     return np.where(terminated, -shaping.divergence_step_cost * (n_steps - steps_taken + 1), r)
+
+
+# ----------------------------------------------------------------------------- score-aligned reward
+#: the terms of :func:`score_aligned_reward`, reported one by one in ``info["aligned_terms"]``
+SCORE_TERMS = ("oscillation", "friction", "electrical")
+
+
+@dataclass(frozen=True)
+class ScoreAlignedWeights:
+    """Weights of the score-aligned reward (:func:`score_aligned_reward`; ``agents/protocol_v2.md``).
+
+    Protocol v2 scores a run by the oscillation left in its last 0.5 s (LCO or divergence
+    above an absolute floor of 0.02°) and charges the friction (with the preload drive) and
+    electrical power over the whole run; the reward charges the same three things.
+    """
+
+    oscillation: float = param(1.0, "-", "weight of the flutter-band oscillation term")
+    oscillation_ref_deg: float = param(0.02, "deg", "amplitude whose high-passed square costs 1 (the floor)")
+    highpass_hz: float = param(20.0, "Hz", "corner of the first-order high-pass on δ − δ_cmd (guidance and "
+                                           "the 21 Hz servo band below, the 55 Hz flutter above)")
+    late_start_s: float = param(0.5, "s", "oscillation counts fully from this episode time on")
+    early_weight: float = param(0.1, "-", "weight of the oscillation term before late_start_s")
+    friction: float = param(1.0, "-", "weight of the friction (+ preload drive) power term")
+    friction_ref_w: float = param(0.1, "W", "power that costs 1 (σ1 ×10's service power is 0.36 W)")
+    electrical: float = param(0.02, "-", "weight of the motor's electrical power term")
+    electrical_ref_w: float = param(1.0, "W", "electrical power that costs 1 (before its weight)")
+
+    def __post_init__(self) -> None:
+        for name in ("oscillation", "early_weight", "friction", "electrical", "late_start_s"):
+            check_nonnegative(f"aligned_reward.{name}", getattr(self, name))
+        for name in ("oscillation_ref_deg", "highpass_hz", "friction_ref_w", "electrical_ref_w"):
+            check_positive(f"aligned_reward.{name}", getattr(self, name))
+
+
+def score_aligned_reward(highpassed_deg: np.ndarray, t: np.ndarray, friction_w: np.ndarray,
+                         electrical_w: np.ndarray, terminated: np.ndarray,
+                         w: ScoreAlignedWeights) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The score-aligned reward of one step of ``N`` envs and its terms (costs ≥ 0)::
+
+        oscillation = w_t · (h / A_ref)²      h: δ − δ_cmd high-passed [deg], w_t = early_weight for
+                                              t < late_start_s, else 1
+        friction    = (P_f + P_preload) / P_f,ref
+        electrical  = |P_el| / P_el,ref
+        c = w_osc·oscillation + w_f·friction + w_el·electrical,   r = 1 / (1 + c),  0 on divergence
+
+    (the ``bounded`` form of :class:`RewardShaping`: rest earns 1 per step, a diverged episode
+    forfeits its remaining steps).
+    """
+    wt = np.where(np.asarray(t) < w.late_start_s, w.early_weight, 1.0)
+    terms = {
+        "oscillation": wt * (np.asarray(highpassed_deg, np.float64) / w.oscillation_ref_deg) ** 2,
+        "friction": np.maximum(np.asarray(friction_w, np.float64), 0.0) / w.friction_ref_w,
+        "electrical": np.abs(np.asarray(electrical_w, np.float64)) / w.electrical_ref_w,
+    }
+    c = sum(getattr(w, k) * terms[k] for k in SCORE_TERMS)
+    c = np.nan_to_num(c, nan=0.0, posinf=1e12)
+    return np.where(terminated, 0.0, 1.0 / (1.0 + c)), terms
