@@ -438,6 +438,7 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
         for p in remove_orphans(folder) if folder.is_dir() else ():
             print(f"train.py: removed {p.name}, left by an interrupted write", file=sys.stderr)
     torch.set_num_threads(max(int(args.torch_threads), 1))
+    torch.set_flush_denormal(True)  # a denormal activation makes a CPU tanh layer ~10× slower (measured)
     cmdline = "python train.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
     resume = cfg is None
     if resume:
@@ -591,7 +592,8 @@ def run_evaluation_v2(run_dir: Path, cfg: dict) -> dict:
     which = ev.get("which", "best")
     ctrl = load_run(run_dir, which=which if which in ("best", "final") else "best")
     res = evaluate_controller_v2(ctrl, protocol)
-    command = f"train.py final protocol-v2 evaluation of {run_dir}"
+    command = (f"python -m agents.evaluate_v2 --run {shlex.quote(str(run_dir))} --baselines none "
+               f"--out {shlex.quote(str(run_dir / 'eval_v2'))}" + (" --reduced" if protocol.reduced else ""))
     write_text(run_dir / "eval_v2" / "results_v2.json",
                dumps({"protocol": protocol.to_dict(), "command": command, "controllers": {ctrl.name: res}},
                      indent=1) + "\n")

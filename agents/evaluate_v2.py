@@ -7,6 +7,8 @@ Command line::
     python -m agents.evaluate_v2 --run runs/ppo_s0,runs/ppo_s1 --name ppo --out out/v2 --leaderboard . --merge
     python -m agents.evaluate_v2 --reduced --baselines pid+light --out /tmp/v2
     python -m agents.evaluate_v2 --from-results out/a/results_v2.json,out/b/results_v2.json --leaderboard .
+    python -m agents.evaluate_v2 --from-results runs/x_s0/eval_v2/results_v2.json,runs/x_s1/... --name x \
+        --leaderboard . --merge        # train.py's protocol-v2 evaluations of one method's seeds
 
 ``--merge`` keeps the other methods of an existing ``leaderboard.json`` (same protocol, model
 and reduced flag), so the full protocol can be run a few methods at a time. Several ``--run``
@@ -91,7 +93,11 @@ def run(args: argparse.Namespace, command: str) -> dict:
     if args.from_results:
         if not args.leaderboard:
             raise ValueError("--from-results needs --leaderboard")
-        _write_board(args, entries_from_results([f for f in args.from_results.split(",") if f]))
+        entries = entries_from_results([f for f in args.from_results.split(",") if f])
+        if args.name:  # the files are the training seeds of one method
+            one = combine_seeds(entries, args.name) if len(entries) > 1 else {**entries[0], "name": args.name}
+            entries = [one]
+        _write_board(args, entries)
         return {}
     protocol = reduced_protocol_v2() if args.reduced else ProtocolV2()
     controllers: list[tuple[list[Controller], str | None]] = []
@@ -140,7 +146,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--run", default="", help="train.py run folder(s), comma-separated: the seeds of one method"
     )
-    p.add_argument("--name", default=None, help="method name of the --run folders")
+    p.add_argument("--name", default=None, help="method name of the --run folders (with --from-results: the "
+                   "files are one method's training seeds, combined into one entry)")
     p.add_argument(
         "--reduced", action="store_true", help="the reduced protocol (tests; says so in every output)"
     )

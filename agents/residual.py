@@ -14,7 +14,7 @@ Per control step, for observations ``o`` (``N × n_obs``)::
 
     a_base   = base.act(o)                               (N, n_act), the baseline's action
     features = [a_base, x̂/x_scale, u_LQR/u_max]          the baseline's Kalman estimate (LQG bases)
-    o'       = [o, clip(features, ±obs_clip)]            what the policy observes
+    o'       = [o, clip(features, ±obs_clip)]            what the policy observes (|f| < 1e-30 → 0)
     a        = clip(a_base + scale · a_policy, -1, 1)    what the env gets (per action column)
 
 and the base is told ``a`` (:meth:`~agents.controllers.Controller.applied`), so the LQG's
@@ -33,6 +33,8 @@ import numpy as np
 
 from agents.controllers import Controller, EnvInfo
 
+#: features smaller than this are observed as 0 (float32 denormals start at 1.2e-38)
+TINY = 1e-30
 #: the residual section of a run config, with its defaults
 RESIDUAL_DEFAULTS: dict = {"base": "lqg+light", "scale": [0.25], "estimate_obs": True}
 
@@ -99,6 +101,7 @@ class Residual:
         a_base = np.asarray(self.base.act(obs), dtype=np.float64).reshape(obs.shape[0], self.n_actions)
         parts = [a_base] + ([self._est.estimate()] if self._est is not None else [])
         feats = np.clip(np.concatenate(parts, axis=1), -self.clip, self.clip)
+        feats[np.abs(feats) < TINY] = 0.0  # float32 denormals (a decayed estimate) slow a CPU network 10×
         return np.concatenate([np.asarray(obs, np.float64), feats], axis=1).astype(np.float32), a_base
 
     def finish(self, a_base: np.ndarray, a_policy: np.ndarray) -> np.ndarray:
