@@ -194,3 +194,16 @@ def test_sac_trains_on_the_semi_active_id(tmp_path):
     assert train.main(["--config", "configs/ppo_residual_semi_active_v1.yaml", "--algo", "sac", *fast,
                        "--total-timesteps", "256", "--run-dir", str(run)]) == 0
     assert isinstance(__import__("agents.controllers").controllers.load_run(run), ResidualPolicy)
+
+
+def test_from_results_with_a_name_combines_training_seeds(tmp_path):
+    import json
+
+    from agents.evaluate_v2 import main
+
+    for k, b in enumerate(("pid+light", "pid+nominal")):
+        assert main(["--reduced", "--baselines", b, "--out", str(tmp_path / f"s{k}")]) == 0
+    files = ",".join(str(tmp_path / f"s{k}" / "results_v2.json") for k in range(2))
+    assert main(["--from-results", files, "--name", "two-seeds", "--leaderboard", str(tmp_path)]) == 0
+    (e,) = json.loads((tmp_path / "leaderboard.json").read_text())["methods"]
+    assert (e["name"], e["seeds_over"], e["n_seeds"]) == ("two-seeds", "training seeds", 2)
