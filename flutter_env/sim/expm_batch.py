@@ -205,13 +205,15 @@ def balanced_expm(M):
 
 
 @njit(cache=True)
-def augmented(A, B, tau: float, ramps):
+def augmented(A, B, tau: float, ramps, size: int = 0):
     """``Mτ`` of ``ξ = (x, u, r)``: ``ẋ = Ax + Bu``, ``u̇[ramps] = r/τ``, ``ṙ = 0``.
 
     The top rows of ``e^{Mτ}`` are ``[Φ | Γ0 | Γ1]`` (see :func:`flutter_env.sim.matrices.hold_maps`).
+    ``size`` > ``n + m + nr`` pads ``M`` with zero rows and columns (see :func:`padded_size`).
     """
     n, m, nr = A.shape[0], B.shape[1], ramps.size
-    M = np.zeros((n + m + nr, n + m + nr))
+    w = max(size, n + m + nr)
+    M = np.zeros((w, w))
     for i in range(n):
         for j in range(n):
             M[i, j] = A[i, j] * tau
@@ -223,10 +225,26 @@ def augmented(A, B, tau: float, ramps):
 
 
 @njit(cache=True)
+def padded_size(w: int) -> int:
+    """``w`` rounded up to a multiple of 4.
+
+    A zero row and column added to the augmented matrix leave every other entry of its
+    exponential (and of the squarings) bit for bit as they are: each product term they add
+    is an exact zero, skipped (``_matmul``) or subtracted from a ``+0``-preserving sum, and the
+    pivot search never picks a zero row. They make every row of a product a whole number of
+    4-wide SIMD vectors, which the compiled loops run ~20 % faster (measured on 27 → 28).
+    """
+    return -(-w // 4) * 4
+
+
+@njit(cache=True)
 def _put_level(T, out, n: int, extra) -> None:
-    """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded."""
+    """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded.
+
+    ``out``'s rows bound the columns of ``T`` read (``T`` may carry zero padding columns).
+    """
     out[:, :] = 0.0
-    for j in range(T.shape[1]):
+    for j in range(out.shape[0]):
         for i in range(n):
             out[j, i] = T[i, j]
         for r in range(extra.shape[0]):
@@ -254,7 +272,7 @@ def _double_step(T, n: int, m: int, ramps) -> None:
 def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
     """``out[k]`` (k = 0..K): the level-``k`` maps over ``h/2^k`` of one mode (``discretise``'s layout)."""
     n, m = A.shape[0], B.shape[1]
-    E = balanced_expm(augmented(A, B, h / 2.0 ** K, ramps))
+    E = balanced_expm(augmented(A, B, h / 2.0 ** K, ramps, padded_size(n + m + ramps.size)))
     T = E[:n, :].copy()
     for k in range(K, -1, -1):
         _put_level(T, out[k], n, extra)
