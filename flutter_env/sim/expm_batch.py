@@ -78,12 +78,16 @@ def _solve(A, B):
                     M[i, j] -= f * M[k, j]
                 for j in range(X.shape[1]):
                     X[i, j] -= f * X[k, j]
+    # back substitution by rows (each entry's terms subtracted in the same order as a dot
+    # product would, so the same bits; the rows are SIMD loops)
     for k in range(n - 1, -1, -1):
+        for i in range(k + 1, n):
+            f = M[k, i]
+            for j in range(X.shape[1]):
+                X[k, j] -= f * X[i, j]
+        piv = M[k, k]
         for j in range(X.shape[1]):
-            s = X[k, j]
-            for i in range(k + 1, n):
-                s -= M[k, i] * X[i, j]
-            X[k, j] = s / M[k, k]
+            X[k, j] = X[k, j] / piv
     return X
 
 
