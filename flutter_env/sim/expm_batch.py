@@ -41,15 +41,41 @@ _PADE13 = np.array([64764752532480000.0, 32382376266240000.0, 7771770303897600.0
 
 
 @njit(cache=True)
-def _matmul(A, B):
+def _matmul_into(A, B, C) -> None:
+    """``C = A B``, two rows of ``C`` per pass over ``B`` (each row of ``B`` loaded once for both).
+
+    Each entry's terms are added in ``k`` order and exact zeros of ``A`` skipped, as in the
+    plain row-by-row loop: the same bits.
+    """
     n, m, p = A.shape[0], A.shape[1], B.shape[1]
-    C = np.zeros((n, p))
-    for i in range(n):
+    C[:, :] = 0.0
+    for i in range(0, n - 1, 2):
         for k in range(m):
-            a = A[i, k]
+            a0 = A[i, k]
+            a1 = A[i + 1, k]
+            if a0 != 0.0 and a1 != 0.0:
+                for j in range(p):
+                    b = B[k, j]
+                    C[i, j] += a0 * b
+                    C[i + 1, j] += a1 * b
+            elif a0 != 0.0:
+                for j in range(p):
+                    C[i, j] += a0 * B[k, j]
+            elif a1 != 0.0:
+                for j in range(p):
+                    C[i + 1, j] += a1 * B[k, j]
+    if n % 2:
+        for k in range(m):
+            a = A[n - 1, k]
             if a != 0.0:
                 for j in range(p):
-                    C[i, j] += a * B[k, j]
+                    C[n - 1, j] += a * B[k, j]
+
+
+@njit(cache=True)
+def _matmul(A, B):
+    C = np.empty((A.shape[0], B.shape[1]))
+    _matmul_into(A, B, C)
     return C
 
 
@@ -259,17 +285,19 @@ def _put_level(T, out, n: int, extra) -> None:
 
 
 @njit(cache=True)
-def _double_step(T, n: int, m: int, ramps) -> None:
-    """``T = [Φ|Γ0|Γ1]`` of step ``τ`` becomes that of ``2τ`` (in place; formulas in the module doc)."""
-    P = T[:, :n].copy()
-    new = _matmul(P, T)
+def _double_step(T, new, P, n: int, m: int, ramps) -> None:
+    """``new`` = ``[Φ|Γ0|Γ1]`` of step ``2τ`` from ``T``, that of ``τ`` (formulas in the module doc).
+
+    ``P`` is an ``(n, n)`` work array (a contiguous copy of ``Φ``).
+    """
+    P[:, :] = T[:, :n]
+    _matmul_into(P, T, new)
     for i in range(n):
         for j in range(n, n + m):
             new[i, j] += T[i, j]
         for j in range(ramps.size):
             c = n + m + j
             new[i, c] = 0.5 * (new[i, c] + T[i, n + ramps[j]] + T[i, c])
-    T[:, :] = new
 
 
 @njit(cache=True)
@@ -278,10 +306,13 @@ def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
     n, m = A.shape[0], B.shape[1]
     E = balanced_expm(augmented(A, B, h / 2.0 ** K, ramps, padded_size(n + m + ramps.size)))
     T = E[:n, :].copy()
+    new = np.empty_like(T)
+    P = np.empty((n, n))
     for k in range(K, -1, -1):
         _put_level(T, out[k], n, extra)
         if k > 0:
-            _double_step(T, n, m, ramps)
+            _double_step(T, new, P, n, m, ramps)
+            T, new = new, T
 
 
 def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
