@@ -268,20 +268,27 @@ def padded_size(w: int) -> int:
 
 
 @njit(cache=True)
-def _put_level(T, out, n: int, extra) -> None:
+def _put_level(T, out, n: int, extra, acc) -> None:
     """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded.
 
-    ``out``'s rows bound the columns of ``T`` read (``T`` may carry zero padding columns).
+    ``out``'s rows bound the columns of ``T`` read (``T`` may carry zero padding columns);
+    ``acc`` is a work array of ``extra``'s shape[0] rows and ``T``'s columns. The appended rows
+    are summed over ``i`` in ascending order, a row at a time (SIMD), as a dot product would.
     """
-    out[:, :] = 0.0
-    for j in range(out.shape[0]):
+    w, ne = out.shape[0], extra.shape[0]
+    acc[:, :] = 0.0
+    for i in range(n):
+        for r in range(ne):
+            e = extra[r, i]
+            for j in range(acc.shape[1]):
+                acc[r, j] += e * T[i, j]
+    for j in range(w):
         for i in range(n):
             out[j, i] = T[i, j]
-        for r in range(extra.shape[0]):
-            s = 0.0
-            for i in range(n):
-                s += extra[r, i] * T[i, j]
-            out[j, n + r] = s
+        for r in range(ne):
+            out[j, n + r] = acc[r, j]
+        for c in range(n + ne, out.shape[1]):
+            out[j, c] = 0.0
 
 
 @njit(cache=True)
@@ -308,8 +315,9 @@ def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
     T = E[:n, :].copy()
     new = np.empty_like(T)
     P = np.empty((n, n))
+    acc = np.empty((extra.shape[0], T.shape[1]))
     for k in range(K, -1, -1):
-        _put_level(T, out[k], n, extra)
+        _put_level(T, out[k], n, extra, acc)
         if k > 0:
             _double_step(T, new, P, n, m, ramps)
             T, new = new, T
