@@ -115,3 +115,42 @@ def test_batched_sets_equal_one_at_a_time_and_released_slots_are_reused():
     new = batched.slots([700.0, 710.0])
     assert set(new.tolist()) == {slots[0], slots[3]}  # the released slots, no growth
     assert np.array_equal(batched.mat[new[0]], single.mat[single.slot(700.0)])
+
+
+def _rowwise_reference_set(A, B, h, K, extra):
+    """One mode's levels from the unpadded expm and plain dot products (the order the kernels must keep)."""
+    n, m = A.shape[0], B.shape[1]
+    M = eb.augmented(A, np.ascontiguousarray(B), h / 2.0 ** K, _RAMPS)
+    assert M.shape[0] == n + m + _RAMPS.size and eb.padded_size(M.shape[0]) > M.shape[0]
+    T = eb.balanced_expm(M)[:n].copy()
+    levels = {}
+    for k in range(K, -1, -1):
+        ext = np.array([[sum(extra[r, i] * T[i, j] for i in range(n)) for j in range(T.shape[1])]
+                        for r in range(extra.shape[0])])
+        levels[k] = (T.copy(), ext)
+        P = T[:, :n]
+        new = np.array([[sum(P[i, q] * T[q, j] for q in range(n) if P[i, q] != 0.0)
+                         for j in range(T.shape[1])] for i in range(n)])
+        new[:, n:n + m] += T[:, n:n + m]
+        for j, rj in enumerate(_RAMPS):
+            c = n + m + j
+            new[:, c] = 0.5 * (new[:, c] + T[:, n + rj] + T[:, c])
+        T = new
+    return levels
+
+
+def test_mode_set_padding_and_row_loops_are_bit_exact():
+    """The padded expm, the two-row products and the row-wise sums change no bit of a mode set."""
+    system = _system()
+    A, B = mode_matrices(system, 777.7)[1][0]
+    A, B = np.ascontiguousarray(A), np.ascontiguousarray(B)
+    n = A.shape[0]
+    K = 3
+    extra = np.ascontiguousarray(kernel_rows(system)[2:4])
+    out = np.zeros((K + 1, n + 8, MatrixSets(system).mat.shape[-1]))
+    eb.mode_set(A, B, DEFAULT_SUBSTEP, K, _RAMPS, extra, out)
+    ref = _rowwise_reference_set(A, B, DEFAULT_SUBSTEP, K, extra)
+    for k, (T, ext) in ref.items():
+        assert np.array_equal(out[k, :, :n], T.T), k
+        assert np.array_equal(out[k, :, n:n + 2], ext.T), k
+        assert not out[k, :, n + 2:].any()
