@@ -41,15 +41,41 @@ _PADE13 = np.array([64764752532480000.0, 32382376266240000.0, 7771770303897600.0
 
 
 @njit(cache=True)
-def _matmul(A, B):
+def _matmul_into(A, B, C) -> None:
+    """``C = A B``, two rows of ``C`` per pass over ``B`` (each row of ``B`` loaded once for both).
+
+    Each entry's terms are added in ``k`` order and exact zeros of ``A`` skipped, as in the
+    plain row-by-row loop: the same bits.
+    """
     n, m, p = A.shape[0], A.shape[1], B.shape[1]
-    C = np.zeros((n, p))
-    for i in range(n):
+    C[:, :] = 0.0
+    for i in range(0, n - 1, 2):
         for k in range(m):
-            a = A[i, k]
+            a0 = A[i, k]
+            a1 = A[i + 1, k]
+            if a0 != 0.0 and a1 != 0.0:
+                for j in range(p):
+                    b = B[k, j]
+                    C[i, j] += a0 * b
+                    C[i + 1, j] += a1 * b
+            elif a0 != 0.0:
+                for j in range(p):
+                    C[i, j] += a0 * B[k, j]
+            elif a1 != 0.0:
+                for j in range(p):
+                    C[i + 1, j] += a1 * B[k, j]
+    if n % 2:
+        for k in range(m):
+            a = A[n - 1, k]
             if a != 0.0:
                 for j in range(p):
-                    C[i, j] += a * B[k, j]
+                    C[n - 1, j] += a * B[k, j]
+
+
+@njit(cache=True)
+def _matmul(A, B):
+    C = np.empty((A.shape[0], B.shape[1]))
+    _matmul_into(A, B, C)
     return C
 
 
@@ -78,12 +104,16 @@ def _solve(A, B):
                     M[i, j] -= f * M[k, j]
                 for j in range(X.shape[1]):
                     X[i, j] -= f * X[k, j]
+    # back substitution by rows (each entry's terms subtracted in the same order as a dot
+    # product would, so the same bits; the rows are SIMD loops)
     for k in range(n - 1, -1, -1):
+        for i in range(k + 1, n):
+            f = M[k, i]
+            for j in range(X.shape[1]):
+                X[k, j] -= f * X[i, j]
+        piv = M[k, k]
         for j in range(X.shape[1]):
-            s = X[k, j]
-            for i in range(k + 1, n):
-                s -= M[k, i] * X[i, j]
-            X[k, j] = s / M[k, k]
+            X[k, j] = X[k, j] / piv
     return X
 
 
@@ -205,13 +235,15 @@ def balanced_expm(M):
 
 
 @njit(cache=True)
-def augmented(A, B, tau: float, ramps):
+def augmented(A, B, tau: float, ramps, size: int = 0):
     """``Mτ`` of ``ξ = (x, u, r)``: ``ẋ = Ax + Bu``, ``u̇[ramps] = r/τ``, ``ṙ = 0``.
 
     The top rows of ``e^{Mτ}`` are ``[Φ | Γ0 | Γ1]`` (see :func:`flutter_env.sim.matrices.hold_maps`).
+    ``size`` > ``n + m + nr`` pads ``M`` with zero rows and columns (see :func:`padded_size`).
     """
     n, m, nr = A.shape[0], B.shape[1], ramps.size
-    M = np.zeros((n + m + nr, n + m + nr))
+    w = max(size, n + m + nr)
+    M = np.zeros((w, w))
     for i in range(n):
         for j in range(n):
             M[i, j] = A[i, j] * tau
@@ -223,43 +255,72 @@ def augmented(A, B, tau: float, ramps):
 
 
 @njit(cache=True)
-def _put_level(T, out, n: int, extra) -> None:
-    """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded."""
-    out[:, :] = 0.0
-    for j in range(T.shape[1]):
-        for i in range(n):
-            out[j, i] = T[i, j]
-        for r in range(extra.shape[0]):
-            s = 0.0
-            for i in range(n):
-                s += extra[r, i] * T[i, j]
-            out[j, n + r] = s
+def padded_size(w: int) -> int:
+    """``w`` rounded up to a multiple of 4.
+
+    A zero row and column added to the augmented matrix leave every other entry of its
+    exponential (and of the squarings) bit for bit as they are: each product term they add
+    is an exact zero, skipped (``_matmul``) or subtracted from a ``+0``-preserving sum, and the
+    pivot search never picks a zero row. They make every row of a product a whole number of
+    4-wide SIMD vectors, which the compiled loops run ~20 % faster (measured on 27 → 28).
+    """
+    return -(-w // 4) * 4
 
 
 @njit(cache=True)
-def _double_step(T, n: int, m: int, ramps) -> None:
-    """``T = [Φ|Γ0|Γ1]`` of step ``τ`` becomes that of ``2τ`` (in place; formulas in the module doc)."""
-    P = T[:, :n].copy()
-    new = _matmul(P, T)
+def _put_level(T, out, n: int, extra, acc) -> None:
+    """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded.
+
+    ``out``'s rows bound the columns of ``T`` read (``T`` may carry zero padding columns);
+    ``acc`` is a work array of ``extra``'s shape[0] rows and ``T``'s columns. The appended rows
+    are summed over ``i`` in ascending order, a row at a time (SIMD), as a dot product would.
+    """
+    w, ne = out.shape[0], extra.shape[0]
+    acc[:, :] = 0.0
+    for i in range(n):
+        for r in range(ne):
+            e = extra[r, i]
+            for j in range(acc.shape[1]):
+                acc[r, j] += e * T[i, j]
+    for j in range(w):
+        for i in range(n):
+            out[j, i] = T[i, j]
+        for r in range(ne):
+            out[j, n + r] = acc[r, j]
+        for c in range(n + ne, out.shape[1]):
+            out[j, c] = 0.0
+
+
+@njit(cache=True)
+def _double_step(T, new, P, n: int, m: int, ramps) -> None:
+    """``new`` = ``[Φ|Γ0|Γ1]`` of step ``2τ`` from ``T``, that of ``τ`` (formulas in the module doc).
+
+    ``P`` is an ``(n, n)`` work array (a contiguous copy of ``Φ``).
+    """
+    P[:, :] = T[:, :n]
+    _matmul_into(P, T, new)
     for i in range(n):
         for j in range(n, n + m):
             new[i, j] += T[i, j]
         for j in range(ramps.size):
             c = n + m + j
             new[i, c] = 0.5 * (new[i, c] + T[i, n + ramps[j]] + T[i, c])
-    T[:, :] = new
 
 
 @njit(cache=True)
 def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
     """``out[k]`` (k = 0..K): the level-``k`` maps over ``h/2^k`` of one mode (``discretise``'s layout)."""
     n, m = A.shape[0], B.shape[1]
-    E = balanced_expm(augmented(A, B, h / 2.0 ** K, ramps))
+    E = balanced_expm(augmented(A, B, h / 2.0 ** K, ramps, padded_size(n + m + ramps.size)))
     T = E[:n, :].copy()
+    new = np.empty_like(T)
+    P = np.empty((n, n))
+    acc = np.empty((extra.shape[0], T.shape[1]))
     for k in range(K, -1, -1):
-        _put_level(T, out[k], n, extra)
+        _put_level(T, out[k], n, extra, acc)
         if k > 0:
-            _double_step(T, n, m, ramps)
+            _double_step(T, new, P, n, m, ramps)
+            T, new = new, T
 
 
 def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
