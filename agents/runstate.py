@@ -250,6 +250,13 @@ class TrainingHistory:
                 seg["stopped_by"] = "killed (no clean end; trained to its last checkpoint)"
 
     def start(self, command: str, start: int, planned: int) -> None:
+        last = self.data["segments"][-1] if self.data["segments"] else None
+        if isinstance(last, dict) and last.get("status") == "killed" and \
+                int(last.get("start_timesteps", start)) <= start and \
+                int(last.get("end_timesteps", start)) < start:
+            # killed between writing its last checkpoint and recording it here: that checkpoint,
+            # which this segment resumes from, is where the killed one ended
+            last["end_timesteps"] = int(start)
         self.seg = {"command": command, "start_timesteps": int(start), "end_timesteps": int(start),
                     "planned_timesteps": int(planned), "wall_s": 0.0, "steps_per_s": None,
                     "status": "running", "stopped_by": None}

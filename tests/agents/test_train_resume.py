@@ -370,3 +370,23 @@ def test_ctrl_c_stops_cleanly_at_a_trained_step(tmp_path):
     seg = json.loads((run / "training.json").read_text())["segments"][-1]
     assert seg["status"] == "interrupted" and seg["end_timesteps"] == ck["timesteps"]
     assert json.loads((run / "train.lock").read_text() or "{}") == {}  # released on a clean end
+
+
+def test_a_segment_killed_after_its_checkpoint_ends_at_that_checkpoint(tmp_path):
+    """``kill -9`` can land between a checkpoint's ``latest.json`` and its ``training.json`` line:
+    the resume, which starts from that checkpoint, records it as the killed segment's end."""
+    from agents.runstate import TrainingHistory
+
+    path = tmp_path / "training.json"
+    path.write_text(json.dumps({"segments": [{"command": "a", "start_timesteps": 0, "end_timesteps": 256,
+                                              "status": "running"}]}))
+    history = TrainingHistory(path)
+    history.start("b", 384, 640)
+    segs = json.loads(path.read_text())["segments"]
+    assert segs[0]["status"] == "killed" and segs[0]["end_timesteps"] == 384
+    assert segs[1]["start_timesteps"] == 384 and segs[1]["status"] == "running"
+    # a resume from an older checkpoint (a newer one was damaged) leaves the record as it was
+    path.write_text(json.dumps({"segments": [{"command": "a", "start_timesteps": 0, "end_timesteps": 512,
+                                              "status": "running"}]}))
+    TrainingHistory(path).start("b", 384, 640)
+    assert json.loads(path.read_text())["segments"][0]["end_timesteps"] == 512
