@@ -92,7 +92,12 @@ class Args:
     progress_bar: bool = True
     """show a progress bar (--no-progress-bar to hide)"""
     torch_threads: int = 1
-    """torch CPU threads (1 leaves the other core to the numba env kernel)"""
+    """torch CPU threads"""
+    env_threads: int = 1
+    """numba threads of the batched env's compiled step (1 to the machine's cores). With 64 envs the
+    env and the learner take turns, and idle numba threads waiting for the next step take CPU from
+    torch: on 2 cores the main config ran at 30.5 k steps/s with 1 and 15.7 k with 2 (measured, 0.4.0).
+    Results do not depend on it (each sub-env is stepped by one thread either way)."""
     device: str = "cpu"
     """torch device"""
     verbose: int = 0
@@ -137,6 +142,10 @@ def parse_args(argv: list[str] | None = None) -> Args:
                 kw["choices"] = EVAL_PROTOCOLS
             ap.add_argument(flag, **kw)
     ns = ap.parse_args(argv)
+    import numba
+
+    if not 1 <= ns.env_threads <= numba.config.NUMBA_NUM_THREADS:
+        ap.error(f"--env-threads must be in 1..{numba.config.NUMBA_NUM_THREADS} (got {ns.env_threads})")
     return Args(**vars(ns))
 
 
@@ -438,6 +447,9 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
         for p in remove_orphans(folder) if folder.is_dir() else ():
             print(f"train.py: removed {p.name}, left by an interrupted write", file=sys.stderr)
     torch.set_num_threads(max(int(args.torch_threads), 1))
+    import numba
+
+    numba.set_num_threads(int(args.env_threads))
     torch.set_flush_denormal(True)  # a denormal activation makes a CPU tanh layer ~10× slower (measured)
     cmdline = "python train.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
     resume = cfg is None

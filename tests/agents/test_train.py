@@ -67,6 +67,13 @@ def test_every_args_field_has_a_docstring_and_a_flag():
     assert (a.algo, a.total_timesteps, a.seed, a.set, a.evaluate) == ("sac", 10, 3, ["x.y=1"], False)
 
 
+@pytest.mark.parametrize("bad", ["0", "-1", "999"])
+def test_env_threads_out_of_range_is_one_line_exit_2(bad, capsys):
+    with pytest.raises(SystemExit) as exc:
+        train.parse_args(["--env-threads", bad])
+    assert exc.value.code == 2 and "--env-threads must be in 1.." in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("path", configs(), ids=lambda p: p.name)
 def test_configs_resolve(path):
     raw = yaml.safe_load(path.read_text())
