@@ -58,6 +58,15 @@ TERMS = ("lco", "friction", "effort", "tracking")
 SHAPING_MODES = ("none", "bounded", "log", "clip")
 
 
+def check_fields(obj, section: str, nonnegative: tuple[str, ...] = (),
+                 positive: tuple[str, ...] = ()) -> None:
+    """One-line :class:`ParameterError` naming ``section.field`` for a negative / non-positive field."""
+    for name in nonnegative:
+        check_nonnegative(f"{section}.{name}", getattr(obj, name))
+    for name in positive:
+        check_positive(f"{section}.{name}", getattr(obj, name))
+
+
 @dataclass(frozen=True)
 class RewardWeights:
     """Weights and normalisations of the reward terms."""
@@ -72,11 +81,9 @@ class RewardWeights:
     reference_power_w: float = param(1.0, "W", "P_ref normalising the friction power")
 
     def __post_init__(self) -> None:
-        for name in ("lco", "friction", "effort", "tracking", "divergence_penalty"):
-            check_nonnegative(f"reward.{name}", getattr(self, name))
-        check_positive("reward.reference_angle_deg", self.reference_angle_deg)
-        check_positive("reward.reference_angle_min_deg", self.reference_angle_min_deg)
-        check_positive("reward.reference_power_w", self.reference_power_w)
+        check_fields(self, "reward",
+                     nonnegative=("lco", "friction", "effort", "tracking", "divergence_penalty"),
+                     positive=("reference_angle_deg", "reference_angle_min_deg", "reference_power_w"))
 
 
 def reference_angle(freeplay: float, weights: RewardWeights) -> float:
@@ -178,10 +185,9 @@ class ScoreAlignedWeights:
     electrical_ref_w: float = param(1.0, "W", "electrical power that costs 1 (before its weight)")
 
     def __post_init__(self) -> None:
-        for name in ("oscillation", "early_weight", "friction", "electrical", "late_start_s"):
-            check_nonnegative(f"aligned_reward.{name}", getattr(self, name))
-        for name in ("oscillation_ref_deg", "highpass_hz", "friction_ref_w", "electrical_ref_w"):
-            check_positive(f"aligned_reward.{name}", getattr(self, name))
+        check_fields(self, "aligned_reward",
+                     nonnegative=("oscillation", "early_weight", "friction", "electrical", "late_start_s"),
+                     positive=("oscillation_ref_deg", "highpass_hz", "friction_ref_w", "electrical_ref_w"))
 
 
 def score_aligned_reward(highpassed_deg: np.ndarray, t: np.ndarray, friction_w: np.ndarray,
