@@ -49,6 +49,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import yaml
 
@@ -142,8 +143,6 @@ def parse_args(argv: list[str] | None = None) -> Args:
                 kw["choices"] = EVAL_PROTOCOLS
             ap.add_argument(flag, **kw)
     ns = ap.parse_args(argv)
-    import numba
-
     if not 1 <= ns.env_threads <= numba.config.NUMBA_NUM_THREADS:
         ap.error(f"--env-threads must be in 1..{numba.config.NUMBA_NUM_THREADS} (got {ns.env_threads})")
     return Args(**vars(ns))
@@ -447,8 +446,6 @@ def _train_locked(args: Args, cfg: dict | None, run_dir: Path, extra_callbacks, 
         for p in remove_orphans(folder) if folder.is_dir() else ():
             print(f"train.py: removed {p.name}, left by an interrupted write", file=sys.stderr)
     torch.set_num_threads(max(int(args.torch_threads), 1))
-    import numba
-
     numba.set_num_threads(int(args.env_threads))
     torch.set_flush_denormal(True)  # a denormal activation makes a CPU tanh layer ~10× slower (measured)
     cmdline = "python train.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))

@@ -87,12 +87,10 @@ class TrainingRateNoise(VecEnvWrapper):
         self.noise = np.zeros((self.num_envs, self.fs, 2))  # per env, per frame: (sensor rate, fin rate)
 
     def _apply(self, obs: np.ndarray, noise: np.ndarray) -> np.ndarray:
-        o = np.asarray(obs, np.float64).copy()
-        for c_s, c_f, age in self.cols:
-            j = self.fs - 1 - age
-            o[..., c_s] += self.sigma * noise[..., j, 0]
-            o[..., c_f] += self.sigma * noise[..., j, 1]
-        return np.clip(o, -self.clip, self.clip).astype(np.float32)
+        from agents.benchmark.rollout_v2 import add_rate_noise
+
+        at_age = lambda age: noise[..., self.fs - 1 - age, :]  # noqa: E731
+        return add_rate_noise(obs, self.sigma, self.cols, at_age, self.clip).astype(np.float32)
 
     def _fresh(self, rows) -> None:
         """A new episode: every frame of its first observation carries the same draw (as RateNoise)."""

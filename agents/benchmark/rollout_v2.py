@@ -128,6 +128,17 @@ def rate_noise_layout(cfg, rate_noise_deg_s: float) -> tuple[float, list[tuple[i
     return sigma, [(column("sensor_rate", fs, j), column("fin_rate", fs, j), fs - 1 - j) for j in range(fs)]
 
 
+def add_rate_noise(obs: np.ndarray, sigma: float, cols, draw_at_age, clip: float) -> np.ndarray:
+    """``obs`` with ``sigma`` × the unit draws ``draw_at_age(age)`` (``[..., (sensor, fin)]``) added
+    to each frame's rate columns (:func:`rate_noise_layout`), clipped to ±``clip`` (float64 copy)."""
+    o = np.asarray(obs, np.float64).copy()
+    for c_s, c_f, age in cols:
+        w = draw_at_age(age)
+        o[..., c_s] += sigma * w[..., 0]
+        o[..., c_f] += sigma * w[..., 1]
+    return np.clip(o, -clip, clip)
+
+
 def drive_power(system, cfg, X0: np.ndarray, X: np.ndarray, cmd: np.ndarray, action: np.ndarray):
     """The motor drive over one control step from state ``X0`` to ``X`` with the voltage action
     ``action`` and guidance command ``cmd`` [rad]: ``(u_cmd, lo, hi, u_m, p_el)`` — the drive's
@@ -169,12 +180,8 @@ class RateNoise:
         """Observation ``k`` (0: the reset's) with its rate noise."""
         if self.draws is None:
             return obs
-        o = obs.astype(np.float64, copy=True)
-        for c_s, c_f, age in self.cols:
-            w = self.draws[:, max(k - age, 0)]
-            o[:, c_s] += self.sigma * w[:, 0]
-            o[:, c_f] += self.sigma * w[:, 1]
-        return np.clip(o, -self.clip, self.clip)
+        at_age = lambda age: self.draws[:, max(k - age, 0)]  # noqa: E731
+        return add_rate_noise(obs, self.sigma, self.cols, at_age, self.clip)
 
 
 def _reset_options(cases: list[dict]) -> list[dict]:
