@@ -37,7 +37,7 @@ from flutter_env.sim.fast import (
     DEFAULT_LEVELS,
     DEFAULT_SUBSTEP,
     MatrixSets,
-    init_bookkeeping,
+    init_bookkeeping_rows,
     kernel_constants,
     n_out,
     set_refinement,
@@ -192,9 +192,9 @@ class BatchStepper:
             xs = self._release_states(_per_traj(delta0, m, "delta0"))
         self.X[idx] = xs
         cmds, uaugs = _per_traj(cmd, m, "cmd"), _per_traj(u_aug, m, "u_aug")
-        for j, i in enumerate(idx):  # the single trajectory's bookkeeping, row by row
-            self.FS[i], self.IS[i] = init_bookkeeping(self.X[i], self.TP[i], self.ip, self.cp, self.rows,
-                                                      float(cmds[j]), float(uaugs[j]))
+        # the single trajectory's bookkeeping, row by row (one compiled call)
+        init_bookkeeping_rows(idx.astype(np.int64), self.X, self.TP, self.ip, self.cp, self.rows, cmds, uaugs,
+                              self.FS, self.IS)
 
     def _release_states(self, d0: np.ndarray) -> np.ndarray:
         """Initial states for release angles ``d0`` (``system.initial_state``, vectorised when affine)."""

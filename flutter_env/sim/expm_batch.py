@@ -333,8 +333,42 @@ def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
         mode_set(A[s, c, q], B[s, c, q], h, K, ramps, extra, mat[slots[s], c, q])
 
 
+def _mode_sets_poly(CA, CB, speeds, h: float, K: int, ramps, extra, mat, slots, finite) -> None:
+    """:func:`_mode_sets` with the mode matrices of each speed ``V`` evaluated here, per mode.
+
+    ``A = CA[0] + V (CA[1] + V CA[2])`` (``B`` from ``CB`` alike; the coefficients of
+    :func:`flutter_env.sim.matrices.speed_polynomial`), entry by entry in that order, as the
+    NumPy form did, in each task's own small arrays (no ``(S, 2, 3, n, n)`` temporaries).
+    ``finite[s]`` is cleared where a speed's matrices have a non-finite entry (its sets are
+    then not computed).
+    """
+    n_modes = CA.shape[1] * CA.shape[2]
+    n, m = CA.shape[3], CB.shape[4]
+    for t in prange(speeds.size * n_modes):
+        s = t // n_modes
+        c = (t % n_modes) // CA.shape[2]
+        q = t % CA.shape[2]
+        V = speeds[s]
+        A = np.empty((n, n))
+        B = np.empty((n, m))
+        ok = True
+        for i in range(n):
+            for j in range(n):
+                A[i, j] = CA[0, c, q, i, j] + V * (CA[1, c, q, i, j] + V * CA[2, c, q, i, j])
+                ok = ok and math.isfinite(A[i, j])
+            for j in range(m):
+                B[i, j] = CB[0, c, q, i, j] + V * (CB[1, c, q, i, j] + V * CB[2, c, q, i, j])
+                ok = ok and math.isfinite(B[i, j])
+        if ok:
+            mode_set(A, B, h, K, ramps, extra, mat[slots[s], c, q])
+        else:
+            finite[s] = False
+
+
 #: :func:`_mode_sets` over every core, and on one thread (a few speeds: no thread wake-up, which
 #: on a busy machine costs more than the work).
 mode_sets, mode_sets_serial = parallel_and_serial(_mode_sets)
+#: :func:`_mode_sets_poly` over every core, and on one thread.
+mode_sets_poly, mode_sets_poly_serial = parallel_and_serial(_mode_sets_poly)
 #: Fewest new speeds of one call worth the parallel :data:`mode_sets`.
 PARALLEL_SPEEDS = 8

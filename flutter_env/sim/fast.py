@@ -79,6 +79,7 @@ import math
 import time
 
 import numpy as np
+from numba import njit
 
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import FinActuatorSystem
@@ -276,18 +277,34 @@ def init_bookkeeping(x: np.ndarray, params: np.ndarray, sizes: np.ndarray, const
     ``params`` its trajectory parameters, ``sizes``/``consts``/``rows`` the kernel constants
     (:func:`kernel_constants`); ``cmd``/``u_aug`` set the initial saturation mode.
     """
-    n = int(sizes[kr.IP_N])
     floats = np.zeros(kr.N_FS)
     ints = np.zeros(kr.N_IS, dtype=np.int64)
-    floats[kr.FS_TB] = kr.bristle_input(float(x[n]), float(x[sizes[kr.IP_IV]]), params,
-                                        float(consts[kr.CP_VISC_IN_A]))
-    floats[kr.FS_U] = float(rows[3] @ x[:n])
-    floats[kr.FS_TDIV] = np.nan
-    ints[kr.IS_R] = initial_regime(float(rows[2] @ x[:n]), float(params[kr.TP_FREEPLAY]))
-    u = floats[kr.FS_U] + consts[kr.CP_DCMD] * cmd + consts[kr.CP_DUAUG] * u_aug
-    ints[kr.IS_M] = saturation_mode(u, float(x[sizes[kr.IP_IW0]]), consts[kr.CP_UMAX], consts[kr.CP_HEAD],
-                                    consts[kr.CP_CE])
+    _init_row(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(params, dtype=float), sizes, consts,
+              rows, float(cmd), float(u_aug), floats, ints)
     return floats, ints
+
+
+@njit(cache=True)
+def _init_row(x, params, sizes, consts, rows, cmd: float, u_aug: float, floats, ints) -> None:
+    """:func:`init_bookkeeping` into ``floats``/``ints`` (the dot products are BLAS's, as NumPy's ``@``)."""
+    n = sizes[kr.IP_N]
+    floats[:] = 0.0
+    ints[:] = 0
+    floats[kr.FS_TB] = kr.bristle_input(x[n], x[sizes[kr.IP_IV]], params, consts[kr.CP_VISC_IN_A])
+    floats[kr.FS_U] = np.dot(rows[3], x[:n])
+    floats[kr.FS_TDIV] = np.nan
+    ints[kr.IS_R] = initial_regime(np.dot(rows[2], x[:n]), params[kr.TP_FREEPLAY])
+    u = floats[kr.FS_U] + consts[kr.CP_DCMD] * cmd + consts[kr.CP_DUAUG] * u_aug
+    ints[kr.IS_M] = saturation_mode(u, x[sizes[kr.IP_IW0]], consts[kr.CP_UMAX], consts[kr.CP_HEAD],
+                                    consts[kr.CP_CE])
+
+
+@njit(cache=True)
+def init_bookkeeping_rows(idx, X, TP, sizes, consts, rows, cmds, u_augs, FS, IS) -> None:
+    """:func:`init_bookkeeping` of trajectories ``idx`` of a batch (``cmds[j]``, ``u_augs[j]`` of ``idx[j]``)."""
+    for j in range(idx.size):
+        i = idx[j]
+        _init_row(X[i], TP[i], sizes, consts, rows, cmds[j], u_augs[j], FS[i], IS[i])
 
 
 def substeps_per_control(control_dt: float, substep: float) -> int:

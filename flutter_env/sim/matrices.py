@@ -216,7 +216,6 @@ class MatrixSets:
         self._extra = np.ascontiguousarray(kernel_rows(system)[2:4])
         self._poly = speed_polynomial(system)
         self.mat = np.empty((max(1, int(capacity)), 2, 3, self.levels + 1, self.n + kr.NXI, n_out(self.n)))
-        self._ab: tuple[np.ndarray, np.ndarray] | None = None  # mode-matrix buffers, reused (_mode_arrays)
         self.n_computed = 0
         self.seconds_computing = 0.0
 
@@ -241,27 +240,9 @@ class MatrixSets:
         return np.array([self._slot[k] for k in keys], dtype=np.int64)
 
     def _mode_arrays(self, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``A (S, 2, 3, n, n)``, ``B (S, 2, 3, n, 6)`` of every mode at each speed."""
-        if self._poly is None:
-            pairs = [_stacked_modes(self.system, v) for v in speeds]
-            return np.array([a for a, _ in pairs]), np.array([b for _, b in pairs])
-        # A = c0 + V (c1 + V c2) written into buffers kept between calls: on this machine fresh
-        # memory costs ~6 ms per MB at its first write, which for 1024 new speeds was more than
-        # the arithmetic (24 MB of temporaries, 0.24 s). Same operations, same order: same bits.
-        S = speeds.size
-        if self._ab is None or self._ab[0].shape[0] < S:
-            cap = max(S, 2 * (0 if self._ab is None else self._ab[0].shape[0]))
-            self._ab = tuple(np.empty((cap, *c.shape[1:])) for c in self._poly)
-        V = speeds[:, None, None, None, None]
-        out = []
-        for c, buf in zip(self._poly, self._ab, strict=True):
-            r = buf[:S]
-            np.multiply(V, c[2], out=r)
-            np.add(c[1], r, out=r)
-            np.multiply(V, r, out=r)
-            np.add(c[0], r, out=r)
-            out.append(r)
-        return out[0], out[1]
+        """``A (S, 2, 3, n, n)``, ``B (S, 2, 3, n, 6)`` of every mode at each speed (no speed polynomial)."""
+        pairs = [_stacked_modes(self.system, v) for v in speeds]
+        return np.array([a for a, _ in pairs]), np.array([b for _, b in pairs])
 
     def _take_slots(self, m: int) -> np.ndarray:
         take = self._free[:m]
@@ -278,14 +259,22 @@ class MatrixSets:
     def _compute(self, new: list[float]) -> None:
         t0 = time.perf_counter()
         slots = self._take_slots(len(new))
-        A, B = self._mode_arrays(np.array(new))
-        # (a sum is finite only if every entry is, or it overflowed: then decide exactly; no
-        # fresh boolean temporaries in the common case)
-        if not (np.isfinite(A.sum()) and np.isfinite(B.sum())) and \
-                not (np.isfinite(A).all() and np.isfinite(B).all()):
+        speeds = np.array(new)
+        parallel = len(new) >= eb.PARALLEL_SPEEDS
+        if self._poly is not None:  # the mode matrices evaluated inside the compiled call, per mode
+            finite = np.ones(speeds.size, np.bool_)
+            fill = eb.mode_sets_poly if parallel else eb.mode_sets_poly_serial
+            fill(*self._poly, speeds, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots, finite)
+            ok = bool(finite.all())
+        else:
+            A, B = self._mode_arrays(speeds)
+            ok = bool(np.isfinite(A).all() and np.isfinite(B).all())
+            if ok:
+                fill = eb.mode_sets if parallel else eb.mode_sets_serial
+                fill(A, B, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots)
+        if not ok:
+            self._free.extend(slots.tolist())  # (nothing was stored for these speeds)
             raise ParameterError("the model's linear part is not finite (a parameter too large?)")
-        fill = eb.mode_sets if len(new) >= eb.PARALLEL_SPEEDS else eb.mode_sets_serial
-        fill(A, B, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots)
         self._slot.update(zip(new, slots.tolist(), strict=True))
         self.n_computed += len(new)
         self.seconds_computing += time.perf_counter() - t0
