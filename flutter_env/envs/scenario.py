@@ -56,39 +56,69 @@ def check_options(options) -> dict:
 def draw_scenario(cfg: FinFlutterConfig, rng: np.random.Generator, base_friction: LuGreParams,
                   options: dict | None = None) -> Scenario:
     """Draw a scenario: config values, randomised by ``cfg.randomize``, pinned by ``options``."""
-    drawn = sample(parse_spec(cfg.randomize), rng)
-    opts = check_options(options)
-    vals = {"speed": cfg.speed, "delta0_deg": cfg.delta0_deg, "freeplay_deg": cfg.freeplay_deg,
-            "sensor_noise_deg": cfg.sensor_noise_deg, "guidance": cfg.guidance}
-    factors = {}
-    for k, v in drawn.items():
-        (factors if k in LUGRE_NAMES else vals)[k] = v
-    design = opts.pop("friction", cfg.friction)
-    for k in LUGRE_NAMES:
-        if k in opts:
-            factors[k] = float(opts.pop(k))
-    vals.update(opts)
-    fr = friction_design(design, base_friction)
-    fdict = {"enabled": bool(fr.enabled), "model": fr.model}
-    for k in LUGRE_NAMES:
-        v = getattr(fr, k) * float(factors.get(k, 1.0))
-        lo, hi = TABLE4_RANGES[k]
-        if fr.enabled and not lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9):
-            raise ParameterError(f"friction {k} = {v:g} is outside Table 4's range [{lo:g}, {hi:g}]")
-        fdict[k] = v
-    if vals["guidance"] not in ("hold", "steps", "sines"):
-        raise ParameterError(f"guidance must be hold, steps or sines (got {vals['guidance']!r})")
-    speed = float(vals["speed"])
-    if not (math.isfinite(speed) and speed >= 0):
-        raise ParameterError(f"speed must be >= 0 m/s (got {speed!r})")
-    d0 = float(vals["delta0_deg"])
-    if not abs(d0) < cfg.delta_limit_deg:
-        raise ParameterError(f"delta0_deg must be in (-{cfg.delta_limit_deg:g}, {cfg.delta_limit_deg:g})")
-    e = float(vals["freeplay_deg"])
-    if not 0 <= e <= 10:
-        raise ParameterError(f"freeplay_deg must be in [0, 10] (got {e!r})")
-    cmd = command_profile(vals["guidance"], cfg.n_steps, cfg.control_dt,
-                          math.radians(cfg.guidance_amplitude_deg), rng)
-    return Scenario(speed=speed, delta0=math.radians(d0), freeplay=math.radians(e), friction=fdict,
-                    guidance=vals["guidance"], noise=math.radians(float(vals["sensor_noise_deg"])),
-                    command=cmd)
+    return ScenarioDrawer(cfg, base_friction).draw(rng, options)
+
+
+class ScenarioDrawer:
+    """:func:`draw_scenario` of one config and base friction, what depends on neither draw nor options done once.
+
+    The randomisation spec is parsed here, and the friction values of the config's design
+    without factors are kept after their first use: the same values, checks and generator
+    draws, in the same order, as :func:`draw_scenario`. ``draw(rng, options, checked=True)``
+    skips validating options that already went through :func:`check_options`.
+    """
+
+    def __init__(self, cfg: FinFlutterConfig, base_friction: LuGreParams):
+        self.cfg, self.base = cfg, base_friction
+        self.spec = parse_spec(cfg.randomize)
+        self._plain_friction: dict | None = None  # the config's design, no factors (filled on first use)
+
+    def _friction(self, design, factors: dict) -> dict:
+        """The friction dict of ``design`` with LuGre ``factors`` (Table 4's range checked)."""
+        plain = not factors and design is self.cfg.friction
+        if plain and self._plain_friction is not None:
+            return dict(self._plain_friction)
+        fr = friction_design(design, self.base)
+        fdict = {"enabled": bool(fr.enabled), "model": fr.model}
+        for k in LUGRE_NAMES:
+            v = getattr(fr, k) * float(factors.get(k, 1.0))
+            lo, hi = TABLE4_RANGES[k]
+            if fr.enabled and not lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9):
+                raise ParameterError(f"friction {k} = {v:g} is outside Table 4's range [{lo:g}, {hi:g}]")
+            fdict[k] = v
+        if plain:
+            self._plain_friction = dict(fdict)
+        return fdict
+
+    def draw(self, rng: np.random.Generator, options: dict | None = None, checked: bool = False) -> Scenario:
+        """One scenario from ``rng`` (see :func:`draw_scenario`)."""
+        cfg = self.cfg
+        drawn = sample(self.spec, rng)
+        opts = dict(options or {}) if checked else check_options(options)
+        vals = {"speed": cfg.speed, "delta0_deg": cfg.delta0_deg, "freeplay_deg": cfg.freeplay_deg,
+                "sensor_noise_deg": cfg.sensor_noise_deg, "guidance": cfg.guidance}
+        factors = {}
+        for k, v in drawn.items():
+            (factors if k in LUGRE_NAMES else vals)[k] = v
+        design = opts.pop("friction", cfg.friction)
+        for k in LUGRE_NAMES:
+            if k in opts:
+                factors[k] = float(opts.pop(k))
+        vals.update(opts)
+        fdict = self._friction(design, factors)
+        if vals["guidance"] not in ("hold", "steps", "sines"):
+            raise ParameterError(f"guidance must be hold, steps or sines (got {vals['guidance']!r})")
+        speed = float(vals["speed"])
+        if not (math.isfinite(speed) and speed >= 0):
+            raise ParameterError(f"speed must be >= 0 m/s (got {speed!r})")
+        d0 = float(vals["delta0_deg"])
+        if not abs(d0) < cfg.delta_limit_deg:
+            raise ParameterError(f"delta0_deg must be in (-{cfg.delta_limit_deg:g}, {cfg.delta_limit_deg:g})")
+        e = float(vals["freeplay_deg"])
+        if not 0 <= e <= 10:
+            raise ParameterError(f"freeplay_deg must be in [0, 10] (got {e!r})")
+        cmd = command_profile(vals["guidance"], cfg.n_steps, cfg.control_dt,
+                              math.radians(cfg.guidance_amplitude_deg), rng)
+        return Scenario(speed=speed, delta0=math.radians(d0), freeplay=math.radians(e), friction=fdict,
+                        guidance=vals["guidance"], noise=math.radians(float(vals["sensor_noise_deg"])),
+                        command=cmd)

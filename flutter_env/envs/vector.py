@@ -66,7 +66,7 @@ from flutter_env.envs.fin_flutter import (
     termination_reason,
 )
 from flutter_env.envs.noise import NormalStreams
-from flutter_env.envs.scenario import draw_scenario
+from flutter_env.envs.scenario import ScenarioDrawer, check_options
 from flutter_env.errors import ParameterError
 from flutter_env.model.friction import LUGRE_NAMES
 
@@ -96,6 +96,7 @@ class FinFlutterVectorEnv(VectorEnv):
         self.cfg = make_config(config, **overrides)
         self.num_envs = num_envs
         self.system = build_system(self.cfg)
+        self._drawer = ScenarioDrawer(self.cfg, self.system.params.friction)
         self.single_observation_space = observation_space(self.cfg, self.system)
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -155,11 +156,13 @@ class FinFlutterVectorEnv(VectorEnv):
     def _reset_indices(self, idx: np.ndarray, options: dict | None = None,
                        per_env: list[dict | None] | None = None) -> None:
         bs = self._batch()
-        base_fr = self.system.params.friction
+        shared = check_options(options) if per_env is None else None  # the same for every sub-env: once
         for i in idx:
-            opts = {**(options or {}), **((per_env[i] if per_env is not None else None) or {})}
             self._normals.sync(i)  # the generator as one-at-a-time noise draws left it
-            sc = draw_scenario(self.cfg, self._rngs[i], base_fr, opts)
+            if shared is not None:
+                sc = self._drawer.draw(self._rngs[i], shared, checked=True)
+            else:
+                sc = self._drawer.draw(self._rngs[i], {**(options or {}), **(per_env[i] or {})})
             self._scenarios[i] = sc
             self._arr.put(int(i), sc, self.cfg)
         a = self._arr
