@@ -23,7 +23,8 @@ right before its env block so that both see the same machine load):
   ``env_new_speed_kernel_ratio`` [-]: env / that kernel, goal >= 0.8;
   ``env_new_speed_ms`` [ms]: the cost of one new speed, amortised over a reset of all
   ``n_envs`` sub-envs at fresh speeds (wall time of that reset / ``n_envs``: scenario
-  draws and matrix sets, the latter computed in one parallel call);
+  draws and matrix sets, the latter computed in one parallel call), the median over
+  ``env_new_speed_resets`` [-] such resets, each at speeds never seen;
 * ``env_n_envs`` [-], ``env_repeats`` [-].
 """
 
@@ -127,11 +128,14 @@ def run_env_bench(quick: bool = False) -> dict:
     venv.reset(seed=1)
     kernel = _kernel_like(venv)
     rate, k_rate, ratio = _paired(venv, episode_steps + 1, repeats, kernel)  # + the NEXT_STEP reset step
-    t = time.perf_counter()
-    venv.reset(seed=10_000)  # all n_envs sub-envs at speeds never seen
-    new_speed_ms = (time.perf_counter() - t) / n_envs * 1e3
+    reset_ms = []
+    for r in range(repeats):  # all n_envs sub-envs at speeds never seen, each time
+        t = time.perf_counter()
+        venv.reset(seed=10_000 * (r + 1))
+        reset_ms.append((time.perf_counter() - t) / n_envs * 1e3)
     venv.close()
     out.update(env_new_speed_steps_per_s=rate, env_new_speed_kernel_steps_per_s=k_rate,
                env_new_speed_kernel_ratio=ratio, env_new_speed_episode_steps=episode_steps,
-               env_new_speed_ms=new_speed_ms, env_n_envs=n_envs, env_repeats=repeats)
+               env_new_speed_ms=float(np.median(reset_ms)), env_new_speed_resets=repeats, env_n_envs=n_envs,
+               env_repeats=repeats)
     return out

@@ -20,9 +20,9 @@ PROFILES = ("hold", "steps", "sines")
 def command_profile(kind: str, n_steps: int, dt: float, amplitude: float,
                     rng: np.random.Generator) -> np.ndarray:
     """δ_cmd [rad] at each of ``n_steps`` control steps of length ``dt`` [s]."""
-    t = np.arange(n_steps) * dt
     if kind == "hold" or amplitude == 0.0:
         return np.zeros(n_steps)
+    t = np.arange(n_steps) * dt
     if kind == "steps":
         cmd = np.zeros(n_steps)
         t_next, level = 0.0, 0.0
