@@ -183,7 +183,7 @@ def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, 
             finite = finite and math.isfinite(X[b, j])
     k[b] += 1
     v = _entry(X, b, pos[P_DD], finite)
-    p1 = kr.friction_torque(_entry(X, b, n_x - 1, finite), v, TP[b]) * v
+    p1 = kr.friction_torque(_entry(X, b, n_x - 1, finite), v, TP, b) * v
     p_f = 0.5 * (st[b, ST_FRIC_PREV] + p1)
     st[b, ST_FRIC_PREV] = p1
     st[b, ST_ENERGY] += p_f * c[C_DT]

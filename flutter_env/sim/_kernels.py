@@ -136,11 +136,16 @@ def bristle_input(z: float, v: float, params, visc_in_A: float) -> float:
 
 
 @njit(cache=True, fastmath=_FM)
-def friction_torque(z: float, v: float, p) -> float:
-    """Friction torque ``T_f`` [N·m] (Eq. 13) of one trajectory with parameters ``p`` (N_TP,); 0 when off."""
-    if p[TP_ENABLED] == 0.0:
+def friction_torque(z: float, v: float, P, b: int) -> float:
+    """Friction torque ``T_f`` [N·m] (Eq. 13) of the trajectory with parameters ``P[b]`` (``P`` (N, N_TP)); 0 when off.
+
+    Indexed by row rather than given a row view: a view costs a reference count on ``P``,
+    which in a parallel loop over trajectories both threads update.
+    """
+    if P[b, TP_ENABLED] == 0.0:
         return 0.0
-    return friction_torque_of(z, v, p[TP_SIGMA0], p[TP_SIGMA1], p[TP_SIGMA2], p[TP_FC], p[TP_FS], p[TP_VS])
+    return friction_torque_of(z, v, P[b, TP_SIGMA0], P[b, TP_SIGMA1], P[b, TP_SIGMA2], P[b, TP_FC], P[b, TP_FS],
+                              P[b, TP_VS])
 
 
 @njit(cache=True, fastmath=_FM)
@@ -153,7 +158,7 @@ def friction_torques(z, v, params):
     out = np.empty(z.shape[0])
     shared = params.shape[0] == 1
     for i in range(z.shape[0]):
-        out[i] = friction_torque(z[i], v[i], params[0] if shared else params[i])
+        out[i] = friction_torque(z[i], v[i], params, 0 if shared else i)
     return out
 
 
