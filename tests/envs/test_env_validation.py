@@ -49,6 +49,36 @@ def test_reset_option_values_are_checked(key, value):
         env.reset(seed=0, options={key: value})
 
 
+@pytest.mark.parametrize("mask", [None, np.zeros(3, bool)])
+def test_vector_reset_checks_shared_options_once_for_all_sub_envs(mask):
+    venv = FinFlutterVectorEnv(3)
+    venv.reset(seed=0)
+    with pytest.raises(ParameterError, match="reset option.speed"):  # even when no sub-env is reset
+        venv.reset(options={"speed": 5000, "reset_mask": mask})
+
+
+def test_scenario_drawer_draws_what_draw_scenario_draws():
+    """Same values and the same generator state after, pinned options and factors included."""
+    from flutter_env.envs.fin_flutter import build_system
+    from flutter_env.envs.scenario import ScenarioDrawer, draw_scenario
+
+    cfg = make_config(randomize={"speed": {"dist": "uniform", "low": 600, "high": 1000},
+                                 "sigma1": {"dist": "loguniform", "low": 0.5, "high": 2.0},
+                                 "guidance": {"dist": "choice", "values": ["hold", "steps", "sines"]}})
+    base = build_system(cfg).params.friction
+    drawer = ScenarioDrawer(cfg, base)
+    for seed, opts in [(0, None), (1, {}), (2, {"speed": 700.0}), (3, {"friction": "nominal", "Fc": 1.5}),
+                       (4, {"friction": {"sigma0": 1e4}}), (5, None)]:
+        r1, r2 = np.random.default_rng(seed), np.random.default_rng(seed)
+        a, b = draw_scenario(cfg, r1, base, opts), drawer.draw(r2, opts)
+        assert a.to_info() == b.to_info() and a.friction == b.friction and np.array_equal(a.command, b.command)
+        assert r1.random() == r2.random()
+    plain = make_config()
+    d = ScenarioDrawer(plain, base)
+    first, second = d.draw(np.random.default_rng(0)), d.draw(np.random.default_rng(0))
+    assert first.friction == second.friction and first.friction is not second.friction  # kept, handed out as copies
+
+
 def test_reset_options_none_and_valid_pins():
     env = FinFlutterEnv()
     env.reset(seed=0, options=None)

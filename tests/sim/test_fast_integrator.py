@@ -386,3 +386,20 @@ def test_exp_integrals_are_continuous_at_the_series_switch():
     lo2 = np.array(kr._exp_integrals_d(0.05 * (1 - 1e-12)))
     hi2 = np.array(kr._exp_integrals_d(0.05))
     assert np.allclose(lo2, hi2, rtol=1e-9)
+
+
+def test_batch_reset_bookkeeping_equals_the_single_trajectory_one():
+    """The compiled reset loop of a batch gives each row what ``init_bookkeeping`` gives it alone."""
+    from flutter_env.sim.fast import init_bookkeeping
+
+    system = FinActuatorSystem(default_params())
+    rng = np.random.default_rng(5)
+    n = 40
+    bs = BatchStepper(system, rng.uniform(600.0, 1000.0, n), freeplay=np.radians(rng.uniform(0.0, 0.5, n)))
+    x0 = rng.standard_normal((n, bs.X.shape[1])) * 1e-3
+    cmd, u_aug = rng.uniform(-0.2, 0.2, n), rng.uniform(-40.0, 40.0, n)
+    bs.reset(x0=x0, cmd=cmd, u_aug=u_aug)
+    for i in range(n):
+        fs, is_ = init_bookkeeping(bs.X[i], bs.TP[i], bs.ip, bs.cp, bs.rows, cmd[i], u_aug[i])
+        assert np.array_equal(bs.FS[i], fs, equal_nan=True) and np.array_equal(bs.IS[i], is_)
+    assert set(bs.IS[:, kr.IS_M].tolist()) - {0}  # some rows start saturated (the mode is exercised)
