@@ -60,7 +60,7 @@ def draw_scenario(cfg: FinFlutterConfig, rng: np.random.Generator, base_friction
 
 
 class ScenarioDrawer:
-    """:func:`draw_scenario` of one config and base friction, what depends on neither draw nor options done once.
+    """:func:`draw_scenario` of one config and base friction; what needs neither draw nor options, done once.
 
     The randomisation spec is parsed here, and the friction values of the config's design
     without factors are kept after their first use: the same values, checks and generator

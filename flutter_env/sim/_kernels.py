@@ -137,15 +137,15 @@ def bristle_input(z: float, v: float, params, visc_in_A: float) -> float:
 
 @njit(cache=True, fastmath=_FM)
 def friction_torque(z: float, v: float, P, b: int) -> float:
-    """Friction torque ``T_f`` [N·m] (Eq. 13) of the trajectory with parameters ``P[b]`` (``P`` (N, N_TP)); 0 when off.
+    """Friction torque ``T_f`` [N·m] (Eq. 13) of trajectory ``b`` (its parameters ``P[b]``); 0 if off.
 
     Indexed by row rather than given a row view: a view costs a reference count on ``P``,
     which in a parallel loop over trajectories both threads update.
     """
     if P[b, TP_ENABLED] == 0.0:
         return 0.0
-    return friction_torque_of(z, v, P[b, TP_SIGMA0], P[b, TP_SIGMA1], P[b, TP_SIGMA2], P[b, TP_FC], P[b, TP_FS],
-                              P[b, TP_VS])
+    return friction_torque_of(z, v, P[b, TP_SIGMA0], P[b, TP_SIGMA1], P[b, TP_SIGMA2], P[b, TP_FC],
+                              P[b, TP_FS], P[b, TP_VS])
 
 
 @njit(cache=True, fastmath=_FM)

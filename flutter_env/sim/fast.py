@@ -301,7 +301,7 @@ def _init_row(x, params, sizes, consts, rows, cmd: float, u_aug: float, floats, 
 
 @njit(cache=True)
 def init_bookkeeping_rows(idx, X, TP, sizes, consts, rows, cmds, u_augs, FS, IS) -> None:
-    """:func:`init_bookkeeping` of trajectories ``idx`` of a batch (``cmds[j]``, ``u_augs[j]`` of ``idx[j]``)."""
+    """:func:`init_bookkeeping` of batch rows ``idx`` (``cmds[j]``, ``u_augs[j]`` those of row ``idx[j]``)."""
     for j in range(idx.size):
         i = idx[j]
         _init_row(X[i], TP[i], sizes, consts, rows, cmds[j], u_augs[j], FS[i], IS[i])

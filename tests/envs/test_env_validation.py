@@ -71,12 +71,14 @@ def test_scenario_drawer_draws_what_draw_scenario_draws():
                        (4, {"friction": {"sigma0": 1e4}}), (5, None)]:
         r1, r2 = np.random.default_rng(seed), np.random.default_rng(seed)
         a, b = draw_scenario(cfg, r1, base, opts), drawer.draw(r2, opts)
-        assert a.to_info() == b.to_info() and a.friction == b.friction and np.array_equal(a.command, b.command)
+        assert a.to_info() == b.to_info() and a.friction == b.friction
+        assert np.array_equal(a.command, b.command)
         assert r1.random() == r2.random()
     plain = make_config()
     d = ScenarioDrawer(plain, base)
     first, second = d.draw(np.random.default_rng(0)), d.draw(np.random.default_rng(0))
-    assert first.friction == second.friction and first.friction is not second.friction  # kept, handed out as copies
+    assert first.friction == second.friction
+    assert first.friction is not second.friction  # kept, handed out as copies
 
 
 def test_reset_options_none_and_valid_pins():

@@ -158,7 +158,7 @@ def test_mode_set_padding_and_row_loops_are_bit_exact():
 
 @pytest.mark.parametrize("n_speeds", [3, 12])  # the serial and the parallel call
 def test_sets_from_the_speed_polynomial_in_the_compiled_call_equal_numpy_evaluated_matrices(n_speeds):
-    """The mode matrices evaluated per mode inside the call give the sets of ``c0 + V (c1 + V c2)`` from NumPy."""
+    """Mode matrices evaluated per mode inside the call: the sets of ``c0 + V (c1 + V c2)`` from NumPy."""
     system = _system()
     sets = MatrixSets(system)
     speeds = np.random.default_rng(3).uniform(300.0, 1500.0, n_speeds)
@@ -167,8 +167,8 @@ def test_sets_from_the_speed_polynomial_in_the_compiled_call_equal_numpy_evaluat
     V = speeds[:, None, None, None, None]
     A, B = (np.add(c[0], np.multiply(V, np.add(c[1], np.multiply(V, c[2])))) for c in (CA, CB))
     mat = np.empty((n_speeds, *sets.mat.shape[1:]))
-    eb.mode_sets_serial(A, B, DEFAULT_SUBSTEP, DEFAULT_LEVELS, _RAMPS, np.ascontiguousarray(kernel_rows(system)[2:4]),
-                        mat, np.arange(n_speeds))
+    extra = np.ascontiguousarray(kernel_rows(system)[2:4])
+    eb.mode_sets_serial(A, B, DEFAULT_SUBSTEP, DEFAULT_LEVELS, _RAMPS, extra, mat, np.arange(n_speeds))
     assert np.array_equal(sets.mat[slots], mat)
 
 
