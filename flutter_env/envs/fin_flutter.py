@@ -21,7 +21,7 @@ from flutter_env.envs.config import FinFlutterConfig, make_config
 from flutter_env.envs.observation import FRAME_NAMES, column, rate_unit
 from flutter_env.envs.randomization import check_draws, parse_spec
 from flutter_env.envs.rewards import shaped_reward
-from flutter_env.envs.scenario import Scenario, ScenarioDrawer
+from flutter_env.envs.scenario import Scenario, ScenarioDrawer, drawer_for
 from flutter_env.errors import ParameterError
 from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.parameters import default_params
@@ -162,7 +162,7 @@ class FinFlutterEnv(gym.Env):
             raise ParameterError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
         self.render_mode = render_mode
         self.system = build_system(self.cfg)
-        self._drawer = ScenarioDrawer(self.cfg, self.system.params.friction)
+        self._drawer: ScenarioDrawer | None = None
         self.observation_space = observation_space(self.cfg, self.system)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self._ix = core.Indexer(self.system, self.cfg)
@@ -210,6 +210,7 @@ class FinFlutterEnv(gym.Env):
     # ---------------------------------------------------------------- API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self._drawer = drawer_for(self._drawer, self.cfg, self.system.params.friction)
         self.scenario = self._drawer.draw(self.np_random, options)
         self._arr.put(0, self.scenario, self.cfg)
         st = self._stepper_for(self.scenario)

@@ -59,6 +59,17 @@ def draw_scenario(cfg: FinFlutterConfig, rng: np.random.Generator, base_friction
     return ScenarioDrawer(cfg, base_friction).draw(rng, options)
 
 
+def drawer_for(drawer: ScenarioDrawer | None, cfg: FinFlutterConfig,
+               base_friction: LuGreParams) -> ScenarioDrawer:
+    """``drawer`` if it was made for this very ``cfg`` and base friction, else a new one.
+
+    (A config is frozen but may be replaced on a live env, e.g. by a speed curriculum.)
+    """
+    if drawer is not None and drawer.cfg is cfg and drawer.base is base_friction:
+        return drawer
+    return ScenarioDrawer(cfg, base_friction)
+
+
 class ScenarioDrawer:
     """:func:`draw_scenario` of one config and base friction; what needs neither draw nor options, done once.
 

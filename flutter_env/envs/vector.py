@@ -66,7 +66,7 @@ from flutter_env.envs.fin_flutter import (
     termination_reason,
 )
 from flutter_env.envs.noise import NormalStreams
-from flutter_env.envs.scenario import ScenarioDrawer, check_options
+from flutter_env.envs.scenario import ScenarioDrawer, check_options, drawer_for
 from flutter_env.errors import ParameterError
 from flutter_env.model.friction import LUGRE_NAMES
 
@@ -96,7 +96,7 @@ class FinFlutterVectorEnv(VectorEnv):
         self.cfg = make_config(config, **overrides)
         self.num_envs = num_envs
         self.system = build_system(self.cfg)
-        self._drawer = ScenarioDrawer(self.cfg, self.system.params.friction)
+        self._drawer: ScenarioDrawer | None = None
         self.single_observation_space = observation_space(self.cfg, self.system)
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -157,12 +157,13 @@ class FinFlutterVectorEnv(VectorEnv):
                        per_env: list[dict | None] | None = None) -> None:
         bs = self._batch()
         shared = check_options(options) if per_env is None else None  # the same for every sub-env: once
+        self._drawer = drawer = drawer_for(self._drawer, self.cfg, self.system.params.friction)
         for i in idx:
             self._normals.sync(i)  # the generator as one-at-a-time noise draws left it
             if shared is not None:
-                sc = self._drawer.draw(self._rngs[i], shared, checked=True)
+                sc = drawer.draw(self._rngs[i], shared, checked=True)
             else:
-                sc = self._drawer.draw(self._rngs[i], {**(options or {}), **(per_env[i] or {})})
+                sc = drawer.draw(self._rngs[i], {**(options or {}), **(per_env[i] or {})})
             self._scenarios[i] = sc
             self._arr.put(int(i), sc, self.cfg)
         a = self._arr

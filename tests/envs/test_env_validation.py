@@ -81,6 +81,19 @@ def test_scenario_drawer_draws_what_draw_scenario_draws():
     assert first.friction is not second.friction  # kept, handed out as copies
 
 
+def test_a_config_replaced_on_a_live_env_is_drawn_from_at_the_next_reset():
+    """(What a speed curriculum does: the drawer made for the old config is not reused.)"""
+    from dataclasses import replace
+
+    for env in (FinFlutterVectorEnv(4), FinFlutterEnv()):
+        env.reset(seed=0)
+        env.cfg = replace(env.cfg, randomize={"speed": {"dist": "uniform", "low": 1200.0, "high": 1300.0}})
+        env.reset(seed=1)
+        vector = isinstance(env, FinFlutterVectorEnv)
+        speeds = [s["speed_m_s"] for s in env.scenarios] if vector else [env.scenario.speed]
+        assert all(1200.0 <= v <= 1300.0 for v in speeds)
+
+
 def test_reset_options_none_and_valid_pins():
     env = FinFlutterEnv()
     env.reset(seed=0, options=None)
