@@ -273,7 +273,7 @@ class MatrixSets:
                 fill = eb.mode_sets if parallel else eb.mode_sets_serial
                 fill(A, B, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots)
         if not ok:
-            self._free.extend(slots.tolist())  # (nothing was stored for these speeds)
+            self._free.extend(slots.tolist())  # (no speed of this call is registered: its slots are free)
             raise ParameterError("the model's linear part is not finite (a parameter too large?)")
         self._slot.update(zip(new, slots.tolist(), strict=True))
         self.n_computed += len(new)
