@@ -17,6 +17,11 @@ Per control step, for observations ``o`` (``N × n_obs``)::
     o'       = [o, clip(features, ±obs_clip)]            what the policy observes (|f| < 1e-30 → 0)
     a        = clip(a_base + scale · a_policy, -1, 1)    what the env gets (per action column)
 
+on the policy's ``channels`` (default: every action column); the other columns get
+``a_base`` as it is, and the policy has one action per channel. ``channels: [1]`` on a
+semi-active base is the **preload-only residual**: the voltage is the base's (the LQG's),
+the policy moves only the preload, and a zero policy action is the base bit for bit.
+
 and the base is told ``a`` (:meth:`~agents.controllers.Controller.applied`), so the LQG's
 Kalman filter propagates the voltage actually applied, not its own. ``base`` names a
 protocol-v2 baseline (:data:`agents.benchmark.baselines_v2.BASELINES_V2`): ``lqg+light`` on
@@ -36,7 +41,7 @@ from agents.controllers import Controller, EnvInfo
 #: features smaller than this are observed as 0 (float32 denormals start at 1.2e-38)
 TINY = 1e-30
 #: the residual section of a run config, with its defaults
-RESIDUAL_DEFAULTS: dict = {"base": "lqg+light", "scale": [0.25], "estimate_obs": True}
+RESIDUAL_DEFAULTS: dict = {"base": "lqg+light", "scale": [0.25], "estimate_obs": True, "channels": None}
 
 
 def residual_settings(section: dict | None) -> dict | None:
@@ -59,6 +64,14 @@ def residual_settings(section: dict | None) -> dict | None:
                          f"(got {s['scale']!r})")
     s["scale"] = [float(v) for v in scale]
     s["estimate_obs"] = bool(s["estimate_obs"])
+    ch = s["channels"]
+    if ch is not None:
+        ch = ch if isinstance(ch, (list, tuple)) else [ch]
+        if not (ch and all(isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in ch)
+                and len(set(ch)) == len(ch)):
+            raise ValueError("wrappers.residual.channels must be distinct action columns (0 voltage, "
+                             f"1 preload), or null for all (got {s['channels']!r})")
+        s["channels"] = sorted(int(c) for c in ch)
     return s
 
 
@@ -79,12 +92,18 @@ class Residual:
         self.settings = residual_settings(settings)
         self.base: Controller = BASELINES_V2[self.settings["base"]]()
         self.n_actions = int(getattr(self.base, "n_actions", 1))
+        channels = self.settings["channels"]
+        self.channels = list(range(self.n_actions)) if channels is None else channels
+        if self.channels[-1] >= self.n_actions:
+            raise ValueError(f"wrappers.residual.channels must lie in 0..{self.n_actions - 1} for base "
+                             f"{self.settings['base']!r} (got {self.channels})")
+        self.n_policy_actions = len(self.channels)
         scale = self.settings["scale"]
         if len(scale) == 1:
-            scale = scale * self.n_actions
-        if len(scale) != self.n_actions:
-            raise ValueError(f"wrappers.residual.scale needs 1 or {self.n_actions} values for base "
-                             f"{self.settings['base']!r} (got {len(scale)})")
+            scale = scale * self.n_policy_actions
+        if len(scale) != self.n_policy_actions:
+            raise ValueError(f"wrappers.residual.scale needs 1 or {self.n_policy_actions} values for base "
+                             f"{self.settings['base']!r} and channels {self.channels} (got {len(scale)})")
         self.scale = np.asarray(scale, dtype=np.float64)
         self._est = _estimator(self.base) if self.settings["estimate_obs"] else None
 
@@ -105,9 +124,12 @@ class Residual:
         return np.concatenate([np.asarray(obs, np.float64), feats], axis=1).astype(np.float32), a_base
 
     def finish(self, a_base: np.ndarray, a_policy: np.ndarray) -> np.ndarray:
-        """The applied action ``clip(a_base + scale·a_policy)``; the base is told it."""
-        a_pol = np.clip(np.nan_to_num(np.asarray(a_policy, np.float64).reshape(a_base.shape)), -1.0, 1.0)
-        a = np.clip(a_base + self.scale * a_pol, -1.0, 1.0)
+        """The applied action ``clip(a_base + scale·a_policy)`` on the policy's channels, ``a_base`` on the
+        others; the base is told it."""
+        shape = (a_base.shape[0], self.n_policy_actions)
+        a_pol = np.clip(np.nan_to_num(np.asarray(a_policy, np.float64).reshape(shape)), -1.0, 1.0)
+        a = a_base.copy()
+        a[:, self.channels] = np.clip(a_base[:, self.channels] + self.scale * a_pol, -1.0, 1.0)
         self.base.applied(a)
         return a
 

@@ -137,8 +137,10 @@ def env_spaces(cfg: dict):
         from agents.residual import Residual, residual_settings
 
         res = residual_settings((cfg.get("wrappers") or {}).get("residual"))
-        if res is not None:  # the baseline's features appended (agents/residual.py)
-            n_obs += Residual(res).n_features(system.layout.n_lin)
+        if res is not None:  # the baseline's features appended, the policy's channels (agents/residual.py)
+            residual = Residual(res)
+            n_obs += residual.n_features(system.layout.n_lin)
+            n_act = residual.n_policy_actions
     except ValueError as exc:
         raise RunFolderError(f"run config: {exc}") from None
     if n_obs != obs.shape[0]:

@@ -11,8 +11,11 @@ The env itself stays the registered id; these wrap the SB3 adapter
   draws from the run's seed;
 * ``aligned_reward`` (:class:`ScoreAlignedReward`): the reward replaced by
   :func:`flutter_env.envs.rewards.score_aligned_reward` (flutter-band oscillation late in
-  the episode, friction + preload drive power, electrical power), its terms one by one in
-  ``info["aligned_terms"]``, the env's own reward kept in ``info["reward_env"]``;
+  the episode, friction + preload drive power, electrical power) minus
+  :func:`~flutter_env.envs.rewards.linear_friction_charge` (``friction_linear`` > 0: the
+  friction + preload power charged linearly, and on a divergence for the episode's remaining
+  steps at the episode's mean), its terms one by one in ``info["aligned_terms"]``, the env's
+  own reward kept in ``info["reward_env"]``;
 * ``residual`` (:class:`ResidualVecEnv`): the policy's action added to a baseline's
   (:mod:`agents.residual`), the baseline's Kalman estimate in the observation;
 * ``curriculum`` (:class:`SpeedCurriculum`, training env only): the training speeds
@@ -127,10 +130,13 @@ class ScoreAlignedReward(VecEnvWrapper):
         self.a_hp = highpass_gain(self.weights.highpass_hz, core.cfg.control_dt)
         self.hp = np.zeros(self.num_envs)
         self.prev = np.zeros(self.num_envs)
+        self.steps = np.zeros(self.num_envs, np.int64)  # live steps of the episode (linear friction charge)
+        self.power_sum = np.zeros(self.num_envs)  # their summed friction + preload power [W]
 
     def _start(self, rows: np.ndarray) -> None:
         X = self.core.states
         self.hp[rows] = 0.0
+        self.steps[rows], self.power_sum[rows] = 0, 0.0
         self.prev[rows] = np.degrees(X[rows, self.core.system.idx["delta"]] - self.core.command[rows])
 
     def reset(self):
@@ -146,7 +152,12 @@ class ScoreAlignedReward(VecEnvWrapper):
 
     def step_wait(self):
         from agents.benchmark.rollout_v2 import drive_power
-        from flutter_env.envs.rewards import SCORE_TERMS, score_aligned_reward
+        from flutter_env.envs.rewards import (
+            LINEAR_TERMS,
+            SCORE_TERMS,
+            linear_friction_charge,
+            score_aligned_reward,
+        )
 
         obs, rew, done, infos = self.venv.step_wait()
         core = self.core
@@ -159,11 +170,17 @@ class ScoreAlignedReward(VecEnvWrapper):
         self.hp = self.a_hp * (self.hp + dev - self.prev)
         self.prev = dev
         p_f = col["friction_power_w"] + col["preload_power_w"]
-        reward, terms = score_aligned_reward(self.hp, col["t"], p_f, p_el, done & ~trunc, self.weights)
+        diverged = done & ~trunc
+        reward, terms = score_aligned_reward(self.hp, col["t"], p_f, p_el, diverged, self.weights)
+        self.steps += 1
+        charge, lin, self.power_sum = linear_friction_charge(p_f, self.power_sum, self.steps,
+                                                             core.cfg.n_steps, diverged, self.weights)
+        reward = reward - charge
+        terms.update(lin)
         for i, inf in enumerate(infos):
             inf["reward_env"] = float(rew[i])
             inf["reward_aligned"] = float(reward[i])
-            inf["aligned_terms"] = {k: float(terms[k][i]) for k in SCORE_TERMS}
+            inf["aligned_terms"] = {k: float(terms[k][i]) for k in SCORE_TERMS + LINEAR_TERMS}
         rows = np.flatnonzero(done)
         if rows.size:
             self._start(rows)
@@ -186,7 +203,8 @@ class ResidualVecEnv(VecEnvWrapper):
         self.n_obs = int(venv.observation_space.shape[0])
         n = self.n_obs + self.residual.n_features(core.system.layout.n_lin)
         hi = np.float32(core.cfg.obs_clip)
-        super().__init__(venv, observation_space=spaces.Box(-hi, hi, (n,), np.float32))
+        act = spaces.Box(-1.0, 1.0, (self.residual.n_policy_actions,), np.float32)
+        super().__init__(venv, observation_space=spaces.Box(-hi, hi, (n,), np.float32), action_space=act)
         self.core = core
 
     def reset(self):

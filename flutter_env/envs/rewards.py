@@ -183,11 +183,17 @@ class ScoreAlignedWeights:
     friction_ref_w: float = param(0.1, "W", "power that costs 1 (σ1 ×10's service power is 0.36 W)")
     electrical: float = param(0.02, "-", "weight of the motor's electrical power term")
     electrical_ref_w: float = param(1.0, "W", "electrical power that costs 1 (before its weight)")
+    friction_linear: float = param(0.0, "-", "weight of the linear friction charge (0: off; "
+                                             ":func:`linear_friction_charge`)")
+    friction_linear_ref_w: float = param(0.25, "W", "power whose linear charge is 1 per step "
+                                                    "(before its weight)")
 
     def __post_init__(self) -> None:
         check_fields(self, "aligned_reward",
-                     nonnegative=("oscillation", "early_weight", "friction", "electrical", "late_start_s"),
-                     positive=("oscillation_ref_deg", "highpass_hz", "friction_ref_w", "electrical_ref_w"))
+                     nonnegative=("oscillation", "early_weight", "friction", "electrical", "late_start_s",
+                                  "friction_linear"),
+                     positive=("oscillation_ref_deg", "highpass_hz", "friction_ref_w", "electrical_ref_w",
+                               "friction_linear_ref_w"))
 
 
 def score_aligned_reward(highpassed_deg: np.ndarray, t: np.ndarray, friction_w: np.ndarray,
@@ -213,3 +219,34 @@ def score_aligned_reward(highpassed_deg: np.ndarray, t: np.ndarray, friction_w: 
     c = sum(getattr(w, k) * terms[k] for k in SCORE_TERMS)
     c = np.nan_to_num(c, nan=0.0, posinf=1e12)
     return np.where(terminated, 0.0, 1.0 / (1.0 + c)), terms
+
+
+#: the terms of :func:`linear_friction_charge`, reported with the others in ``info["aligned_terms"]``
+LINEAR_TERMS = ("friction_linear", "friction_terminal")
+
+
+def linear_friction_charge(power_w: np.ndarray, power_sum_before_w: np.ndarray, steps: np.ndarray,
+                           n_steps: int, diverged: np.ndarray,
+                           w: ScoreAlignedWeights) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """The linear friction charge of one step of ``N`` envs (subtracted from the bounded reward)::
+
+        friction_linear   = P_k / P_lin,ref                         every live step k (1-based)
+        friction_terminal = (n − k) · (S_k / k) / P_lin,ref          on the step k that diverges, else 0
+        charge            = w_lin · (friction_linear + friction_terminal)
+
+    ``P_k`` the step's friction + preload drive power [W] (NaN → 0, as protocol v2 counts it),
+    ``S_k = S_{k-1} + P_k`` (``S_{k-1}`` = ``power_sum_before_w``; returned as the third value),
+    ``k`` = ``steps`` (this step included), ``n`` the episode's steps. Summed over an episode
+    the charge is ``w_lin · n · P̄ / P_lin,ref`` with ``P̄`` the mean power over the live steps,
+    diverging or not: protocol v2's accounting (a run's power is its mean over its live
+    steps, the diverging step included), where the bounded
+    ``1/(1 + c)`` charges a diverging run at most the reward it forfeits.
+    """
+    p = np.maximum(np.nan_to_num(np.asarray(power_w, np.float64), nan=0.0, posinf=1e12), 0.0)
+    k = np.maximum(np.asarray(steps, np.float64), 1.0)
+    power_sum = np.asarray(power_sum_before_w, np.float64) + p
+    mean_so_far = power_sum / k
+    rest = np.maximum(float(n_steps) - k, 0.0)
+    terms = {"friction_linear": p / w.friction_linear_ref_w,
+             "friction_terminal": np.where(diverged, rest * mean_so_far / w.friction_linear_ref_w, 0.0)}
+    return w.friction_linear * (terms["friction_linear"] + terms["friction_terminal"]), terms, power_sum

@@ -138,7 +138,8 @@ def test_score_aligned_reward_in_info_and_the_flutter_charged():
         venv.step_async(np.zeros((2, 1), np.float32))
         _, r, _, infos = venv.step_wait()
         total += r
-        assert set(infos[0]["aligned_terms"]) == {"oscillation", "friction", "electrical"}
+        assert set(infos[0]["aligned_terms"]) == {"oscillation", "friction", "electrical", "friction_linear",
+                                                  "friction_terminal"}
         assert infos[0]["reward_aligned"] == pytest.approx(float(r[0]))
     assert total[0] > 2 * total[1]
 
