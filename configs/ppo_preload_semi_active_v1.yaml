@@ -1,8 +1,7 @@
 # PPO preload-only residual on the LQG + latched semi-active sheet (flutter_env/FinFlutter-SemiActive-v1):
 # the voltage is the LQG's as it is, the policy (1-D action) moves only the preload, on the score-aligned
-# reward with the friction power also charged linearly (through a divergence too). Issue 14's semi-active
-# goal, limits (1) and (2) of docs/results.md "RL on protocol v2": the bounded reward under-charged a
-# diverging run, and the voltage residual excited the fin at 600-850 m/s.
+# reward. Issue 14's semi-active goal, limit (2) of docs/results.md "RL on protocol v2": the voltage
+# residual excited the fin at 600-850 m/s. The leaderboard row ppo-preload-semi (3 seeds x 10 M steps).
 #
 #   python train.py --config configs/ppo_preload_semi_active_v1.yaml --seed 0
 #   python -m agents.evaluate_v2 --run runs/ppo_preload_semi_active_v1_s0 --name ppo-preload-semi --out out/v2
@@ -13,9 +12,9 @@
 #                            action is lqg+latched-sheet bit for bit. The LQG's Kalman estimate (19 states +
 #                            its LQR voltage) and the base actions appended to the observation.
 #   wrappers.aligned_reward  as configs/ppo_residual_semi_active_v1.yaml with friction + preload power 0.05 W
-#                            costing 1 inside the bounded 1/(1 + cost), minus the linear charge
-#                            friction_linear·P/0.25 W per step and, on a divergence, the episode's remaining
-#                            steps at its mean power (protocol v2's accounting; rewards.linear_friction_charge).
+#                            costing 1 (the fine-tune of ppo-residual-semi). The linear friction charge
+#                            (friction_linear > 0, rewards.linear_friction_charge) was piloted at 3 M steps and
+#                            raised the service power (docs/results.md), so it is off here.
 #   wrappers.rate_noise_deg_s  protocol v2's rate noise (1.571 deg/s) during training too.
 #   wrappers.curriculum      training speeds 600-800 m/s at the start, widened to 600-1100 by 40 % of the budget.
 algo: ppo
@@ -28,7 +27,7 @@ budget:
 wrappers:
   rate_noise_deg_s: protocol
   residual: {base: lqg+latched-sheet, channels: [1], scale: [2.0]}
-  aligned_reward: {friction_ref_w: 0.05, friction_linear: 1.0, friction_linear_ref_w: 0.25}
+  aligned_reward: {friction_ref_w: 0.05}
   curriculum: {start: [600, 800], end: [600, 1100], ramp_fraction: 0.4}
 
 flutter_env/FinFlutter-SemiActive-v1:
