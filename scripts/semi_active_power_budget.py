@@ -2,7 +2,7 @@
 
     PYTHONPATH=$PWD python scripts/semi_active_power_budget.py              # the LQG, constant preloads
     PYTHONPATH=$PWD python scripts/semi_active_power_budget.py \
-        --run agents/data/runs/ppo_residual_semi_active_v1_s0
+        --run agents/data/runs/ppo_residual_semi_active_v1_s0 [--motion]
 
 For the LQG with a constant preload ratio n (0.1 and 10 by default), or a trained run: the
 worst-case LCO-free speed and, over the guidance (service) runs, the mean friction power of the
@@ -42,14 +42,39 @@ def report(ctrl, protocol: ProtocolV2) -> None:
               f"oscillating {n_osc}")
 
 
+def motion_split(ctrl, protocol: ProtocolV2, moving_deg_s: float = 5.0) -> None:
+    """Per speed band of the guidance runs: the mean preload ratio on the steps where the fin moves
+    (|δ̇| > ``moving_deg_s``) and where it does not, and the moving steps' share of the friction energy."""
+    from agents.benchmark.protocol_v2 import cases_v2
+    from agents.benchmark.rollout_v2 import rollout_v2
+
+    cases = [c for c in cases_v2(protocol) if c["kind"] == "guidance"]
+    ro = rollout_v2(ctrl, cases, protocol)
+    speeds = np.array([c["speed"] for c in cases])
+    moving = ro.alive & (np.abs(ro.fin_rate_deg_s) > moving_deg_s)
+    still = ro.alive & ~moving
+    for lo, hi in BANDS:
+        cols = (speeds >= lo) & (speeds <= hi)
+        mv, st = moving[:, cols], still[:, cols]
+        n, pf = ro.preload_ratio[:, cols], ro.friction_power_w[:, cols]
+        frac = mv.sum() / (mv.sum() + st.sum())
+        print(f"  {lo:.0f}-{hi:.0f} m/s: fin moving (|rate| > {moving_deg_s:g} deg/s) {frac:.0%} of steps, "
+              f"preload ratio moving {n[mv].mean():.2f} / still {n[st].mean():.2f}, moving steps' share "
+              f"of the friction energy {pf[mv].sum() / max(pf[mv | st].sum(), 1e-30):.0%}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default="", help="a semi-active train.py run folder (not constant preloads)")
     ap.add_argument("--ratios", default="0.1,10", help="constant preload ratios of the LQG (comma-separated)")
+    ap.add_argument("--motion", action="store_true",
+                    help="with --run: also the preload ratio while the fin moves and while it is still")
     args = ap.parse_args(argv)
     protocol = replace(ProtocolV2(), seeds=(0,))
     if args.run:
         report(load_run(args.run), protocol)
+        if args.motion:
+            motion_split(load_run(args.run), protocol)
         return 0
     for n in (float(v) for v in args.ratios.split(",") if v):
         report(SpeedScheduledSheet(switch_speed=0.0, n_low=n, n_high=n, voltage=lqg_v1("nominal"),
