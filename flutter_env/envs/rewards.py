@@ -234,7 +234,7 @@ def linear_friction_charge(power_w: np.ndarray, power_sum_before_w: np.ndarray, 
         friction_terminal = (n − k) · (S_k / k) / P_lin,ref          on the step k that diverges, else 0
         charge            = w_lin · (friction_linear + friction_terminal)
 
-    ``P_k`` the step's friction + preload drive power [W] (NaN → 0, as protocol v2 counts it),
+    ``P_k`` the step's friction + preload drive power [W] (NaN → 0 and signed, as protocol v2 counts it),
     ``S_k = S_{k-1} + P_k`` (``S_{k-1}`` = ``power_sum_before_w``; returned as the third value),
     ``k`` = ``steps`` (this step included), ``n`` the episode's steps. Summed over an episode
     the charge is ``w_lin · n · P̄ / P_lin,ref`` with ``P̄`` the mean power over the live steps,
@@ -242,7 +242,8 @@ def linear_friction_charge(power_w: np.ndarray, power_sum_before_w: np.ndarray, 
     steps, the diverging step included), where the bounded
     ``1/(1 + c)`` charges a diverging run at most the reward it forfeits.
     """
-    p = np.maximum(np.nan_to_num(np.asarray(power_w, np.float64), nan=0.0, posinf=1e12), 0.0)
+    # not clipped at 0: protocol v2 averages the signed T_f·δ̇ (the bristles may return stored energy)
+    p = np.nan_to_num(np.asarray(power_w, np.float64), nan=0.0, posinf=1e12, neginf=-1e12)
     k = np.maximum(np.asarray(steps, np.float64), 1.0)
     power_sum = np.asarray(power_sum_before_w, np.float64) + p
     mean_so_far = power_sum / k
