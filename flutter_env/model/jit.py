@@ -5,9 +5,17 @@ fastmath=FASTMATH)`` functions of plain numbers; the fast integrator's kernels c
 them per substep and, where written with NumPy ufuncs, the same functions take arrays.
 """
 
-#: Floating-point contraction only (fused multiply-add): no re-association, so results stay
-#: deterministic and identical between the single-trajectory and the batched drivers.
-FASTMATH = {"contract"}
+#: No fast-math flags at all, not even contraction into fused multiply-adds: strict IEEE
+#: arithmetic, so a result depends only on the inputs. Contraction is permitted, not
+#: required, so LLVM fuses ``a*b + c`` only where it sees both operations in one function
+#: after inlining: with ``{"contract"}`` (versions <= 0.4) a freshly compiled kernel and the
+#: same kernel loaded from numba's on-disk cache gave different trajectories (measured in
+#: 0.4.0: 23,795 of 416,120 env output arrays differed, up to 1.5e-9 relative, from the
+#: first step of a located switch on), as would a CPU without FMA. Strict arithmetic costs
+#: ~10 % on one trajectory and changed no protocol score (docs/cli.md, version 0.5.0).
+#: Numba's cache is keyed by each function's own source file: after editing this value,
+#: delete the ``__pycache__/*.nbi``/``*.nbc`` files, or stale builds are loaded.
+FASTMATH: bool = False
 
 
 def parallel_and_serial(fn, **options):
