@@ -12,7 +12,10 @@ them per substep and, where written with NumPy ufuncs, the same functions take a
 #: same kernel loaded from numba's on-disk cache gave different trajectories (measured in
 #: 0.4.0: 23,795 of 416,120 env output arrays differed, up to 1.5e-9 relative, from the
 #: first step of a located switch on), as would a CPU without FMA. Strict arithmetic costs
-#: ~10 % on one trajectory and changed no protocol score (docs/cli.md, version 0.5.0).
+#: ~14 % on one trajectory and ~20 % on the batched kernel (medians of three alternating bench
+#: pairs) and moved one leaderboard figure by a grid step (docs/cli.md, version 0.5.0). The
+#: way back to that speed without the nondeterminism is an explicit fused multiply-add
+#: (``llvm.fma``, correctly rounded on every CPU) in the kernels' hot products.
 #: Numba's cache is keyed by each function's own source file: after editing this value,
 #: delete the ``__pycache__/*.nbi``/``*.nbc`` files, or stale builds are loaded.
 FASTMATH: bool = False
