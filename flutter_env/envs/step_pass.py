@@ -36,7 +36,7 @@ from numba import njit, prange
 
 from flutter_env.envs.core import N_FRAME, RATE_SCALE
 from flutter_env.envs.rewards import cost_terms, weighted_reward
-from flutter_env.model.jit import parallel_and_serial
+from flutter_env.model.jit import NO_REFCOUNTS, parallel_and_serial
 from flutter_env.sim import _kernels as kr
 
 RAD_TO_DEG = 180.0 / math.pi  # NumPy's np.degrees and math.degrees multiply by this constant
@@ -98,8 +98,10 @@ class Buffers:
 
 
 # ----------------------------------------------------------------------------- one env
-# (the row functions index the 2-D arrays with the env's row ``b`` instead of taking row views:
-# a view costs numba a reference count, which measured more than the arithmetic here)
+# (the row functions index the 2-D arrays with the env's row ``b`` instead of taking row views,
+# and are inlined into drivers compiled without reference counting, ``NO_REFCOUNTS``: with it, a
+# view or an inlined call with array arguments costs atomic count updates per env, which
+# measured more than the arithmetic here)
 @njit(cache=True, inline="always")
 def _entry(X, b: int, j: int, finite: bool) -> float:
     """State entry ``X[b, j]``, 0 for a non-finite state (the step's values are taken at a zero state)."""
@@ -160,8 +162,6 @@ def observe_row(frames, X, b: int, finite: bool, scales, c, out) -> None:
             m += 1
 
 
-# (inlined: a call with array arguments inside the parallel loop pays reference counts on arrays
-# shared by both threads, measured to cost more than the pass itself)
 @njit(cache=True, inline="always")
 def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, st, k, n_steps: int,
                speed, ref_angle, guidance, command, obs, reward, flags, vals) -> None:
@@ -211,23 +211,32 @@ def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, 
 
 
 # ----------------------------------------------------------------------------- drivers
-def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, cp, SCR, pos, c, scales,
-               frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals):
-    norec = np.empty((0, X.shape[1]))
-    for b in prange(X.shape[0]):
-        kr.advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], cmd_eff[b], uaug[b], text[b], n_sub, ip, cp,
-                   SCR[b], norec, 1)
-        finish_row(b, X, IS[b, kr.IS_DIV] != 0, FS[b, kr.FS_T], TP, pos, c, scales, frames, st, k, n_steps,
-                   speed, ref_angle, guidance, command, obs, reward, flags, vals)
+def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, cp, SCR, norec, act, pos, c,
+               scales, frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags,
+               vals) -> int:
+    n_ended = 0
+    for t in prange(SCR.shape[0]):  # chunks of envs, one scratch row each (kr.scratch_rows)
+        lo, hi = kr.chunk(X.shape[0], SCR.shape[0], t)
+        for b in range(lo, hi):
+            st[b, ST_ACT], st[b, ST_UAUG] = act[b], uaug[b]
+            kr.advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], cmd_eff[b], uaug[b], text[b], n_sub, ip,
+                       cp, SCR[t], norec, 1)
+            finish_row(b, X, IS[b, kr.IS_DIV] != 0, FS[b, kr.FS_T], TP, pos, c, scales, frames, st, k, n_steps,
+                       speed, ref_angle, guidance, command, obs, reward, flags, vals)
+            n_ended += 1 if flags[F_TERMINATED, b] or flags[F_TRUNCATED, b] else 0
+    return n_ended
 
 
-#: One control step of every sub-env, physics (:func:`flutter_env.sim._kernels.advance`, as
-#: :func:`~flutter_env.sim._kernels.step_batch`) then :func:`finish_row`, in parallel over the envs;
-#: and the same on one thread (small batches: no thread wake-up).
-step_envs, step_envs_serial = parallel_and_serial(_step_envs)
+#: One control step of every sub-env: its action ``act`` and voltage ``uaug`` into ``st``, physics
+#: (:func:`flutter_env.sim._kernels.advance`, as :func:`~flutter_env.sim._kernels.step_batch`, the
+#: first 15 arguments being :meth:`BatchStepper.kernel_args`) then :func:`finish_row`, in parallel over the envs;
+#: returns how many envs ended (terminated or truncated) in the step;
+#: and the same on one thread (small batches: no thread wake-up); no reference counting in the
+#: loop (:data:`flutter_env.model.jit.NO_REFCOUNTS`: it would cost more than the pass).
+step_envs, step_envs_serial = parallel_and_serial(_step_envs, **NO_REFCOUNTS)
 
 
-@njit(cache=True)
+@njit(cache=True, **NO_REFCOUNTS)
 def finish(X, diverged, t, TP, pos, c, scales, frames, st, k, n_steps, speed, ref_angle, guidance, command,
            obs, reward, flags, vals) -> None:
     """:func:`finish_row` of every row of ``X`` (already stepped: the single env's path)."""
@@ -236,7 +245,7 @@ def finish(X, diverged, t, TP, pos, c, scales, frames, st, k, n_steps, speed, re
                    ref_angle, guidance, command, obs, reward, flags, vals)
 
 
-@njit(cache=True)
+@njit(cache=True, **NO_REFCOUNTS)
 def push_frames(idx, X, pos, c, frames, st, command, k, speed, n_steps: int) -> None:
     """Push one frame of the finite states ``X[j]`` of envs ``idx[j]`` (a reset), noise from ``st``."""
     for j in range(idx.shape[0]):
@@ -245,7 +254,7 @@ def push_frames(idx, X, pos, c, frames, st, command, k, speed, n_steps: int) -> 
                    speed[b], st[b, ST_NOISE_YS], st[b, ST_NOISE_D])
 
 
-@njit(cache=True)
+@njit(cache=True, **NO_REFCOUNTS)
 def observe(frames, X, scales, c, out) -> None:
     """The observations ``out (N, n_obs)`` of every env from its frames and state ``X`` (as it is)."""
     for b in range(X.shape[0]):

@@ -113,7 +113,9 @@ class FinFlutterVectorEnv(VectorEnv):
         self._buf = step_pass.Buffers(N, self.cfg, self._ix, self.system.layout.n_full)
         self._k = self._buf.k
         self._n_clipped = np.zeros(N, np.int64)
-        self._autoreset = np.zeros(N, bool)
+        self._autoreset = np.zeros(N, bool)  # NEXT_STEP: the sub-envs that the next step resets
+        self._resetting = False  # whether any does
+        self._n_ended = 0  # sub-envs that ended in the last step
         self._skip_noise = np.zeros(N, bool)
         self._scenarios = [None] * N
         self._history: list[list[np.ndarray]] = [[] for _ in range(min(N, RENDER_ENVS))]
@@ -284,6 +286,7 @@ class FinFlutterVectorEnv(VectorEnv):
                 self._normals.replace(i, seeding.np_random(seeds[i])[0])
         self._reset_indices(idx, opts, per_env)
         self._autoreset[idx] = False
+        self._resetting = bool(self._autoreset.any())
         return self._obs(self._stepper.states), self._reset_info(idx)
 
     @property
@@ -316,13 +319,13 @@ class FinFlutterVectorEnv(VectorEnv):
         st = buf.st
         cmd = st[:, step_pass.ST_CMD].copy()  # this step's command (the pass set it last step)
         u_aug, cmd_eff = core.action_inputs(act, cmd, cfg)
-        st[:, step_pass.ST_ACT], st[:, step_pass.ST_UAUG] = act, u_aug
         if self._noisy:
             self._draw_noise(self._rows)
         bs = self._stepper
         obs, reward, flags, vals = buf.outputs(N)
         kernel = step_pass.step_envs_serial if bs.serial() else step_pass.step_envs
-        kernel(*bs.kernel_args(cmd_eff, u_aug), buf.pos, buf.c, buf.scales, buf.frames, st, self._k,
+        # (the pass writes the action and voltage into ``st``; the inputs are read as they are)
+        n_ended = kernel(*bs.kernel_args(cmd_eff, u_aug), act, buf.pos, buf.c, buf.scales, buf.frames, st, self._k,
                buf.n_steps, a_arr.speed, a_arr.ref_angle, a_arr.guidance, a_arr.command, obs, reward, flags,
                vals)
         finite, terminated, truncated = flags
@@ -333,9 +336,10 @@ class FinFlutterVectorEnv(VectorEnv):
                 "fin_angle_deg": vals[step_pass.V_FIN_DEG], "command_deg": vals[step_pass.V_CMD_DEG],
                 "voltage_aug_v": vals[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
                 "t": vals[step_pass.V_T], "substep_s": vals[step_pass.V_SUBSTEP]}
-        done = terminated | truncated
+        self._n_ended = n_ended
         reasons = None
-        if done.any():
+        if n_ended:
+            done = terminated | truncated
             reasons = np.full(N, None, dtype=object)
             t_div = bs.t_diverged
             for i in np.flatnonzero(done):
@@ -354,30 +358,36 @@ class FinFlutterVectorEnv(VectorEnv):
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED:
             obs, reward, term, trunc, vals = self._advance(actions)
-            return obs, reward, term, trunc, vals.info(np.ones(self.num_envs, bool))
+            return obs, reward, term, trunc, vals.info()
         if mode == AutoresetMode.SAME_STEP:
             return self._step_same(actions)
-        was = self._autoreset.copy()
-        self._skip_noise[:] = was
+        was = self._autoreset  # (replaced, not changed, below)
+        resetting = self._resetting
+        if resetting:
+            self._skip_noise[:] = was
         obs, reward, term, trunc, vals = self._advance(actions)
+        if not resetting:
+            info = vals.info()
+            if self._n_ended:  # (else nothing ended: the flags stay all false)
+                self._autoreset, self._resetting = term | trunc, True
+            return obs, reward, term, trunc, info
+        # NEXT_STEP autoreset: these envs start a new episode instead
         self._skip_noise[:] = False
-        if not was.any():
-            info = vals.info(np.ones(self.num_envs, bool))
-        else:  # NEXT_STEP autoreset: these envs start a new episode instead
-            idx = np.flatnonzero(was)
-            self._reset_indices(idx)
-            obs = self._obs(self._stepper.states)
-            reward[idx], term[idx], trunc[idx] = 0.0, False, False
-            info = vector_info.merge(vals.info(~was), self._reset_info(idx))
+        idx = np.flatnonzero(was)
+        self._reset_indices(idx)
+        obs = self._obs(self._stepper.states)
+        reward[idx], term[idx], trunc[idx] = 0.0, False, False
+        info = vector_info.merge(vals.info(~was), self._reset_info(idx))
         self._autoreset = term | trunc
+        self._resetting = bool(self._autoreset.any())
         return obs, reward, term, trunc, info
 
     def _step_same(self, actions):
         """SAME_STEP autoreset: finished sub-envs reset now; their last obs/info in final_obs/final_info."""
         obs, reward, term, trunc, vals = self._advance(actions)
+        if not self._n_ended:
+            return obs, reward, term, trunc, vals.info()
         done = term | trunc
-        if not done.any():
-            return obs, reward, term, trunc, vals.info(np.ones(self.num_envs, bool))
         idx = np.flatnonzero(done)
         final_obs = np.full(self.num_envs, None, dtype=object)
         for i in idx:
@@ -415,8 +425,12 @@ class _StepValues:
                 for k, v in self.vals.items()}
         return _StepValues(vals, None if self.reasons is None else self.reasons.copy())
 
-    def info(self, mask: np.ndarray) -> dict:
-        info = vector_info.masked(self.vals, mask)
+    def info(self, mask: np.ndarray | None = None) -> dict:
+        """The values in the vector layout under ``mask`` (None: every sub-env)."""
+        every = mask is None
+        if every:
+            mask = np.ones(self.vals["t"].shape[0], bool)
+        info = vector_info.masked(self.vals, mask, every)
         if self.reasons is not None:
             ended = mask & (self.reasons != None)  # noqa: E711 — elementwise on an object array
             if ended.any():

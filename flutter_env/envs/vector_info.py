@@ -15,24 +15,32 @@ from __future__ import annotations
 import numpy as np
 
 
-def masked(values: dict, mask: np.ndarray) -> dict:
+def masked(values: dict, mask: np.ndarray, every: bool = False) -> dict:
     """``values`` (arrays over the sub-envs, nested dicts allowed) in the vector layout under ``mask``.
 
     The arrays are used as they are (callers pass fresh ones); entries outside ``mask`` are
-    cleared to 0 / ``None`` so that they carry nothing from an ignored step.
+    cleared to 0 / ``None`` so that they carry nothing from an ignored step. ``every``: the
+    caller knows that ``mask`` is all true (the common step: nothing to check or clear), and
+    every ``_key`` is that one array, made read-only (so that no key's mask changes another's).
     """
-    out: dict = {}
+    if every:
+        mask.flags.writeable = False
+        return _masked(values, None, mask, shared=True)
     if not mask.any():  # no sub-env reports these keys: absent, as in SyncVectorEnv
-        return out
-    off = None if mask.all() else ~mask
+        return {}
+    return _masked(values, None if mask.all() else ~mask, mask)
+
+
+def _masked(values: dict, off: np.ndarray | None, mask: np.ndarray, shared: bool = False) -> dict:
+    out: dict = {}
     for key, v in values.items():
         if isinstance(v, dict):
-            out[key] = masked(v, mask)
+            out[key] = _masked(v, off, mask, shared)
         else:
             if off is not None:
                 v[off] = None if v.dtype == object else 0
             out[key] = v
-        out[f"_{key}"] = mask.copy()
+        out[f"_{key}"] = mask if shared else mask.copy()
     return out
 
 

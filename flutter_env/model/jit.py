@@ -20,6 +20,16 @@ them per substep and, where written with NumPy ufuncs, the same functions take a
 #: delete the ``__pycache__/*.nbi``/``*.nbc`` files, or stale builds are loaded.
 FASTMATH: bool = False
 
+#: Options of the compiled drivers that loop over many trajectories or envs (the batch
+#: kernels, the envs' fused step pass): numba's reference counting off. With it on, every
+#: row view (``X[b]``) and every inlined helper that takes an array increments and then
+#: decrements that array's reference count, an atomic operation on a count that the threads
+#: of a parallel loop share, so they fight over its cache line: measured in 0.5.0, 38 count
+#: updates per env in the step pass, which took 245 µs per 1024 envs on one thread against
+#: 85 µs without them (same bits). Such a driver must allocate nothing (numba then refuses to
+#: compile it): its work arrays are arguments, and the functions it calls count as usual.
+NO_REFCOUNTS: dict = {"_nrt": False}
+
 
 def parallel_and_serial(fn, **options):
     """Two cached dispatchers of one Python function: ``(parallel=True, serial)``.

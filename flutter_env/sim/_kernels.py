@@ -52,7 +52,7 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numpy as np  # noqa: E402
-from numba import njit, prange  # noqa: E402
+from numba import config, njit, prange  # noqa: E402
 
 from flutter_env.model.friction import (  # noqa: E402
     COEFFICIENTS,
@@ -62,7 +62,7 @@ from flutter_env.model.friction import (  # noqa: E402
     friction_torque_of,
     stribeck_level_slope,
 )
-from flutter_env.model.jit import FASTMATH  # noqa: E402
+from flutter_env.model.jit import FASTMATH, NO_REFCOUNTS, parallel_and_serial  # noqa: E402
 from flutter_env.model.motor import mode_bound, saturation_mode  # noqa: E402
 from flutter_env.model.screw_fork import NO_CHANGE, regime_change, tan_correction  # noqa: E402
 
@@ -779,46 +779,59 @@ def run_single(MAT, rows, x, floats, ints, params, cmd, uaug, text, n_sub: int, 
     return ints[IS_RROW]
 
 
-@njit(cache=True, parallel=True, fastmath=_FM)
-def step_batch(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: int, sizes, consts,
-               SCR) -> None:
+def scratch_rows() -> int:
+    """Rows of a batch's scratch array ``SCR``: one per thread numba may run (``NUMBA_NUM_THREADS``).
+
+    The batch loops run in that many chunks of consecutive trajectories (:func:`chunk`), chunk
+    ``t`` with scratch row ``t``: :func:`advance` only uses its scratch within a call, so a few kB
+    that stay in the core's cache do, where one row per trajectory (1.3 kB each) streamed
+    ~1.3 MB per control step of 1024 trajectories through memory. (Not ``numba.get_thread_id``:
+    it crashes a function loaded from numba's cache that has no parallel loop, numba issue 9720.)
+    """
+    return int(config.NUMBA_NUM_THREADS)
+
+
+@njit(cache=True, inline="always")
+def chunk(n: int, n_chunks: int, t: int) -> tuple[int, int]:
+    """Rows ``[lo, hi)`` of chunk ``t`` of ``n`` rows cut in ``n_chunks`` near-equal chunks."""
+    return t * n // n_chunks, (t + 1) * n // n_chunks
+
+
+def _step_batch(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: int, sizes, consts, SCR,
+                norec) -> None:
     """``n_sub`` substeps of every trajectory ``b`` (matrix set ``slot[b]``), in parallel.
 
     ``MAT[s]`` is the matrix set of distinct speed ``s``; ``X (N, n+1)``, ``FLOATS (N, 4)``,
-    ``INTS (N, 6)``, ``PARAMS (N, 8)``, inputs ``(N,)``, ``SCR (N, 6, max(n+8, NO))`` scratch.
-    Trajectories are independent and run :func:`advance`, exactly as one trajectory.
+    ``INTS (N, 6)``, ``PARAMS (N, 8)``, inputs ``(N,)``, ``SCR (n_threads, 6, max(n+8, NO))``
+    scratch, one per chunk of trajectories (:func:`scratch_rows`), ``norec`` a ``(0, n+1)`` array (nothing
+    recorded). Trajectories are independent and run :func:`advance`, exactly as one trajectory.
     """
-    norec = np.empty((0, X.shape[1]))
-    for b in prange(X.shape[0]):
-        advance(MAT[slot[b]], rows, X[b], FLOATS[b], INTS[b], PARAMS[b], cmd[b], uaug[b], text[b], n_sub,
-                sizes, consts,
-                SCR[b], norec, 1)
+    for t in prange(SCR.shape[0]):
+        lo, hi = chunk(X.shape[0], SCR.shape[0], t)
+        for b in range(lo, hi):
+            advance(MAT[slot[b]], rows, X[b], FLOATS[b], INTS[b], PARAMS[b], cmd[b], uaug[b], text[b], n_sub,
+                    sizes, consts, SCR[t], norec, 1)
 
 
-@njit(cache=True, fastmath=_FM)
-def step_batch_serial(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: int, sizes, consts,
-                      SCR) -> None:
-    """:func:`step_batch` on one thread (small batches: no thread start-up)."""
-    norec = np.empty((0, X.shape[1]))
-    for b in range(X.shape[0]):
-        advance(MAT[slot[b]], rows, X[b], FLOATS[b], INTS[b], PARAMS[b], cmd[b], uaug[b], text[b], n_sub,
-                sizes, consts,
-                SCR[b], norec, 1)
+#: :func:`_step_batch` over every core, and on one thread (small batches: no thread start-up);
+#: no reference counting in the loop over trajectories (:data:`flutter_env.model.jit.NO_REFCOUNTS`).
+step_batch, step_batch_serial = parallel_and_serial(_step_batch, fastmath=_FM, **NO_REFCOUNTS)
 
 
-@njit(cache=True, parallel=True, fastmath=_FM)
+@njit(cache=True, parallel=True, fastmath=_FM, **NO_REFCOUNTS)
 def run_batch(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: int, n_ctrl: int, sizes,
-              consts, SCR,
-              rec_index: int, REC) -> None:
+              consts, SCR, norec, rec_index: int, REC) -> None:
     """``n_ctrl`` control steps of every trajectory with inputs held, recording one state.
 
     ``REC (N, n_ctrl + 1)`` receives state component ``rec_index`` at every control
-    step (column 0: initial), NaN after divergence. For parameter studies.
+    step (column 0: initial), NaN after divergence; ``norec`` as in :func:`step_batch`. For
+    parameter studies.
     """
-    norec = np.empty((0, X.shape[1]))
-    for b in prange(X.shape[0]):
-        Ms, xb, fb, ib, tb, sb = MAT[slot[b]], X[b], FLOATS[b], INTS[b], PARAMS[b], SCR[b]
-        REC[b, 0] = xb[rec_index]
-        for j in range(n_ctrl):
-            advance(Ms, rows, xb, fb, ib, tb, cmd[b], uaug[b], text[b], n_sub, sizes, consts, sb, norec, 1)
-            REC[b, j + 1] = xb[rec_index] if ib[IS_DIV] == 0 else np.nan
+    for t in prange(SCR.shape[0]):
+        lo, hi = chunk(X.shape[0], SCR.shape[0], t)
+        for b in range(lo, hi):
+            Ms, xb, fb, ib, tb = MAT[slot[b]], X[b], FLOATS[b], INTS[b], PARAMS[b]
+            REC[b, 0] = xb[rec_index]
+            for j in range(n_ctrl):
+                advance(Ms, rows, xb, fb, ib, tb, cmd[b], uaug[b], text[b], n_sub, sizes, consts, SCR[t], norec, 1)
+                REC[b, j + 1] = xb[rec_index] if ib[IS_DIV] == 0 else np.nan

@@ -107,12 +107,13 @@ class BatchStepper:
         base = trajectory_params(system)
         self.TP = np.tile(base, (N, 1))
         self.set_params(freeplay=freeplay, friction=friction)
-        self.SCR = np.empty((N, 6, max(self.n + kr.NXI, n_out(self.n))))
+        self.SCR = np.empty((kr.scratch_rows(), 6, max(self.n + kr.NXI, n_out(self.n))))  # per thread
         self.slot = self.sets.slots(self.speeds)
         self._affine_init = None
         self._cmd = np.zeros(N)
         self._uaug = np.zeros(N)
         self._text = np.zeros(N)
+        self._norec = np.empty((0, self.n + 1))  # the kernels' record array: nothing recorded
         self.reset()
 
     # ------------------------------------------------------------------ setup
@@ -209,13 +210,22 @@ class BatchStepper:
         return x0[None, :] + d0[:, None] * x1[None, :]
 
     # ------------------------------------------------------------------ stepping
-    def _inputs(self, cmd, u_aug, t_ext) -> None:
+    def _inputs(self, cmd, u_aug, t_ext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ``(N,)`` input arrays of a call: a float64 contiguous ``(N,)`` array as it is (the
+        kernels only read it, during the call), anything else checked and copied to the batch's own."""
+        out = []
         for buf, val, name in ((self._cmd, cmd, "cmd"), (self._uaug, u_aug, "u_aug"),
                                (self._text, t_ext, "t_ext")):
-            if np.ndim(val) == 0:
+            if type(val) is np.ndarray and val.shape == buf.shape and val.dtype == np.float64 \
+                    and val.flags.c_contiguous:
+                out.append(val)
+                continue
+            if isinstance(val, (float, int)) or np.ndim(val) == 0:
                 buf.fill(float(val))
             else:
                 buf[:] = _per_traj(val, self.N, name)
+            out.append(buf)
+        return out[0], out[1], out[2]
 
     def step(self, cmd=0.0, u_aug=0.0, n_substeps: int | None = None, t_ext=0.0) -> np.ndarray:
         """Advance every live trajectory by one control step (or ``n_substeps`` substeps).
@@ -239,21 +249,20 @@ class BatchStepper:
         For a caller that fuses its own per-trajectory work with the substeps in one compiled
         call (the batched env, :func:`flutter_env.envs.step_pass.step_envs`).
         """
-        self._inputs(cmd, u_aug, t_ext)
+        cmd, u_aug, t_ext = self._inputs(cmd, u_aug, t_ext)
         k = self.n_sub if n_substeps is None else int(n_substeps)
-        return (self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, self._cmd, self._uaug,
-                self._text, k, self.ip, self.cp, self.SCR)
+        return (self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, cmd, u_aug, t_ext, k,
+                self.ip, self.cp, self.SCR, self._norec)
 
     def run(self, n_ctrl: int, cmd=0.0, u_aug=0.0, t_ext=0.0, record: str = "delta") -> np.ndarray:
         """Advance ``n_ctrl`` control steps with held inputs in one call; returns ``(N, n_ctrl+1)``.
 
         ``record`` names the state recorded at every control step (NaN after divergence).
         """
-        self._inputs(cmd, u_aug, t_ext)
+        cmd, u_aug, t_ext = self._inputs(cmd, u_aug, t_ext)
         rec = np.empty((self.N, int(n_ctrl) + 1))
-        kr.run_batch(self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, self._cmd,
-                     self._uaug, self._text, self.n_sub, int(n_ctrl), self.ip, self.cp, self.SCR,
-                     self.system.idx[record], rec)
+        kr.run_batch(self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, cmd, u_aug, t_ext,
+                     self.n_sub, int(n_ctrl), self.ip, self.cp, self.SCR, self._norec, self.system.idx[record], rec)
         return rec
 
     # ------------------------------------------------------------------ views
