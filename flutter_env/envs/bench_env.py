@@ -22,9 +22,12 @@ right before its env block so that both see the same machine load):
   [1/s]: the kernel alone at ``n_envs`` distinct speeds (no resets);
   ``env_new_speed_kernel_ratio`` [-]: env / that kernel, goal >= 0.8;
   ``env_new_speed_ms`` [ms]: the cost of one new speed, amortised over a reset of all
-  ``n_envs`` sub-envs at fresh speeds (wall time of that reset / ``n_envs``: scenario
-  draws and matrix sets, the latter computed in one parallel call), the median over
+  ``n_envs`` sub-envs at fresh speeds as an episode start makes it (``reset()`` with no
+  seed, what autoreset does: wall time of that reset / ``n_envs``: scenario draws and
+  matrix sets, the latter computed in one parallel call), the median over
   ``env_new_speed_resets`` [-] such resets, each at speeds never seen;
+  ``env_seeded_reset_ms`` [ms]: the same with an explicit seed per sub-env (a new
+  generator each, Gymnasium's ``np_random``: what a ``reset(seed=...)`` costs on top);
 * ``env_n_envs`` [-], ``env_repeats`` [-].
 """
 
@@ -128,14 +131,15 @@ def run_env_bench(quick: bool = False) -> dict:
     venv.reset(seed=1)
     kernel = _kernel_like(venv)
     rate, k_rate, ratio = _paired(venv, episode_steps + 1, repeats, kernel)  # + the NEXT_STEP reset step
-    reset_ms = []
+    reset_ms, seeded_ms = [], []
     for r in range(repeats):  # all n_envs sub-envs at speeds never seen, each time
-        t = time.perf_counter()
-        venv.reset(seed=10_000 * (r + 1))
-        reset_ms.append((time.perf_counter() - t) / n_envs * 1e3)
+        for seed, times in ((None, reset_ms), (10_000 * (r + 1), seeded_ms)):
+            t = time.perf_counter()
+            venv.reset(seed=seed)  # (no seed: each sub-env's generator goes on, so its next speed is new)
+            times.append((time.perf_counter() - t) / n_envs * 1e3)
     venv.close()
     out.update(env_new_speed_steps_per_s=rate, env_new_speed_kernel_steps_per_s=k_rate,
                env_new_speed_kernel_ratio=ratio, env_new_speed_episode_steps=episode_steps,
-               env_new_speed_ms=float(np.median(reset_ms)), env_new_speed_resets=repeats, env_n_envs=n_envs,
-               env_repeats=repeats)
+               env_new_speed_ms=float(np.median(reset_ms)), env_seeded_reset_ms=float(np.median(seeded_ms)),
+               env_new_speed_resets=repeats, env_n_envs=n_envs, env_repeats=repeats)
     return out

@@ -212,25 +212,21 @@ def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, 
 
 # ----------------------------------------------------------------------------- drivers
 def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, cp, SCR, norec, act, pos, c,
-               scales, frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags,
-               vals) -> int:
-    n_ended = 0
+               scales, frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals):
     for t in prange(SCR.shape[0]):  # chunks of envs, one scratch row each (kr.scratch_rows)
         lo, hi = kr.chunk(X.shape[0], SCR.shape[0], t)
         for b in range(lo, hi):
             st[b, ST_ACT], st[b, ST_UAUG] = act[b], uaug[b]
             kr.advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], cmd_eff[b], uaug[b], text[b], n_sub, ip,
                        cp, SCR[t], norec, 1)
-            finish_row(b, X, IS[b, kr.IS_DIV] != 0, FS[b, kr.FS_T], TP, pos, c, scales, frames, st, k, n_steps,
-                       speed, ref_angle, guidance, command, obs, reward, flags, vals)
-            n_ended += 1 if flags[F_TERMINATED, b] or flags[F_TRUNCATED, b] else 0
-    return n_ended
+            finish_row(b, X, IS[b, kr.IS_DIV] != 0, FS[b, kr.FS_T], TP, pos, c, scales, frames, st, k,
+                       n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals)
 
 
 #: One control step of every sub-env: its action ``act`` and voltage ``uaug`` into ``st``, physics
 #: (:func:`flutter_env.sim._kernels.advance`, as :func:`~flutter_env.sim._kernels.step_batch`, the
-#: first 15 arguments being :meth:`BatchStepper.kernel_args`) then :func:`finish_row`, in parallel over the envs;
-#: returns how many envs ended (terminated or truncated) in the step;
+#: first 15 arguments being :meth:`BatchStepper.kernel_args`) then :func:`finish_row`, in parallel
+#: over the envs;
 #: and the same on one thread (small batches: no thread wake-up); no reference counting in the
 #: loop (:data:`flutter_env.model.jit.NO_REFCOUNTS`: it would cost more than the pass).
 step_envs, step_envs_serial = parallel_and_serial(_step_envs, **NO_REFCOUNTS)

@@ -115,7 +115,7 @@ class FinFlutterVectorEnv(VectorEnv):
         self._n_clipped = np.zeros(N, np.int64)
         self._autoreset = np.zeros(N, bool)  # NEXT_STEP: the sub-envs that the next step resets
         self._resetting = False  # whether any does
-        self._n_ended = 0  # sub-envs that ended in the last step
+        self._n_ended = False  # whether any sub-env ended in the last step
         self._skip_noise = np.zeros(N, bool)
         self._scenarios = [None] * N
         self._history: list[list[np.ndarray]] = [[] for _ in range(min(N, RENDER_ENVS))]
@@ -325,7 +325,7 @@ class FinFlutterVectorEnv(VectorEnv):
         obs, reward, flags, vals = buf.outputs(N)
         kernel = step_pass.step_envs_serial if bs.serial() else step_pass.step_envs
         # (the pass writes the action and voltage into ``st``; the inputs are read as they are)
-        n_ended = kernel(*bs.kernel_args(cmd_eff, u_aug), act, buf.pos, buf.c, buf.scales, buf.frames, st, self._k,
+        kernel(*bs.kernel_args(cmd_eff, u_aug), act, buf.pos, buf.c, buf.scales, buf.frames, st, self._k,
                buf.n_steps, a_arr.speed, a_arr.ref_angle, a_arr.guidance, a_arr.command, obs, reward, flags,
                vals)
         finite, terminated, truncated = flags
@@ -336,7 +336,7 @@ class FinFlutterVectorEnv(VectorEnv):
                 "fin_angle_deg": vals[step_pass.V_FIN_DEG], "command_deg": vals[step_pass.V_CMD_DEG],
                 "voltage_aug_v": vals[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
                 "t": vals[step_pass.V_T], "substep_s": vals[step_pass.V_SUBSTEP]}
-        self._n_ended = n_ended
+        self._n_ended = n_ended = bool(flags[step_pass.F_TERMINATED:].any())  # (one call for both rows)
         reasons = None
         if n_ended:
             done = terminated | truncated

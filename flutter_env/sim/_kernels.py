@@ -833,5 +833,6 @@ def run_batch(MAT, rows, slot, X, FLOATS, INTS, PARAMS, cmd, uaug, text, n_sub: 
             Ms, xb, fb, ib, tb = MAT[slot[b]], X[b], FLOATS[b], INTS[b], PARAMS[b]
             REC[b, 0] = xb[rec_index]
             for j in range(n_ctrl):
-                advance(Ms, rows, xb, fb, ib, tb, cmd[b], uaug[b], text[b], n_sub, sizes, consts, SCR[t], norec, 1)
+                advance(Ms, rows, xb, fb, ib, tb, cmd[b], uaug[b], text[b], n_sub, sizes, consts, SCR[t],
+                        norec, 1)
                 REC[b, j + 1] = xb[rec_index] if ib[IS_DIV] == 0 else np.nan

@@ -261,8 +261,9 @@ class BatchStepper:
         """
         cmd, u_aug, t_ext = self._inputs(cmd, u_aug, t_ext)
         rec = np.empty((self.N, int(n_ctrl) + 1))
-        kr.run_batch(self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, cmd, u_aug, t_ext,
-                     self.n_sub, int(n_ctrl), self.ip, self.cp, self.SCR, self._norec, self.system.idx[record], rec)
+        kr.run_batch(self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, cmd, u_aug,
+                     t_ext, self.n_sub, int(n_ctrl), self.ip, self.cp, self.SCR, self._norec,
+                     self.system.idx[record], rec)
         return rec
 
     # ------------------------------------------------------------------ views

@@ -64,3 +64,44 @@ def test_cost_terms_scalar_form():
     lco, fric, eff, trk = cost_terms(0.3, 0.1, 0.2, 4.0, 0.25, 0.1, True, 2.0)
     assert (fric, trk) == pytest.approx((2.0, 1.0))
     assert weighted_reward(1.0, 2.0, 3.0, 4.0, 1.0, 0.1, 0.01, 0.5) == pytest.approx(-(1 + 0.2 + 0.03 + 2))
+
+
+def _run_vector(n_envs: int, steps: int, serial_work: int, monkeypatch) -> list:
+    import flutter_env.sim.batch as batch
+
+    monkeypatch.setattr(batch, "SERIAL_WORK", serial_work)
+    venv = FinFlutterVectorEnv(n_envs, randomize={"speed": {"dist": "uniform", "low": 650.0, "high": 1100.0}})
+    out = list(venv.reset(seed=11))
+    rng = np.random.default_rng(3)
+    for _ in range(steps):
+        obs, r, te, tr, info = venv.step(rng.uniform(-1, 1, (n_envs, 1)).astype(np.float32))
+        out += [obs, r, te, tr, info["friction_energy_j"], info["reward_terms"]["lco"], venv.states.copy()]
+    return out
+
+
+def test_parallel_pass_is_the_serial_pass_bit_for_bit(monkeypatch):
+    """The fused pass over every core (chunks of envs, one scratch row each) = the one-thread pass.
+
+    71 envs (odd: uneven chunks) at 650–1100 m/s for 1100 steps: divergences, truncations and
+    NEXT_STEP resets inside; the parallel pass compiles without reference counting.
+    """
+    import numba
+
+    par = _run_vector(71, 1100, 0, monkeypatch)
+    ser = _run_vector(71, 1100, 10**9, monkeypatch)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # the chunks on one worker: the same bits again
+    try:
+        one = _run_vector(71, 60, 0, monkeypatch)
+    finally:
+        numba.set_num_threads(threads)
+    assert len(par) == len(ser)
+    for a, b in zip(par, ser, strict=True):
+        if isinstance(a, dict):
+            continue
+        np.testing.assert_array_equal(a, b)
+    for a, b in zip(one, par, strict=False):
+        if not isinstance(a, dict):
+            np.testing.assert_array_equal(a, b)
+    ended = sum(int(np.sum(x)) for x in par[4::7]) + sum(int(np.sum(x)) for x in par[5::7])
+    assert ended > 71  # resets happened (every env truncates at 1000 steps, some diverge before)

@@ -225,6 +225,32 @@ def test_batched_results_equal_single_trajectory_results():
             assert tr.t_diverged == out["t_diverged"][b]
 
 
+def test_parallel_batch_step_equals_serial_step_and_run(monkeypatch):
+    """``step_batch`` over every core (chunks of trajectories, one scratch row each) = on one
+    thread = ``run_batch``, bit for bit; 71 trajectories (uneven chunks), some diverging."""
+    import flutter_env.sim.batch as batch
+
+    system = _system(0.2, True)
+    speeds = np.linspace(0.8, 1.3, 71) * _flutter_speed()
+    out = simulate_batch(system, speeds, 0.2, np.radians(1.0))
+    runs = []
+    for serial_work in (0, 10**9):
+        monkeypatch.setattr(batch, "SERIAL_WORK", serial_work)
+        bs = BatchStepper(system, speeds)
+        bs.reset(delta0=np.radians(1.0))
+        assert bs.serial() == (serial_work > 0) and bs.SCR.shape[0] == batch.kr.scratch_rows()
+        rec = [bs.delta.copy()]
+        for _ in range(200):
+            bs.step()
+            rec.append(np.where(bs.diverged, np.nan, bs.delta))
+        runs.append((np.array(rec).T, bs.states.copy()))
+    assert out["diverged"].any() and not out["diverged"].all()
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    np.testing.assert_array_equal(runs[0][0], out["delta"])
+    np.testing.assert_array_equal(runs[0][1], out["states"])
+
+
 def test_stepper_api_matches_simulate_fast_and_batch():
     system = _system(0.2, True)
     speed = _flutter_speed()
