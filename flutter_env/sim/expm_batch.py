@@ -189,21 +189,38 @@ def balance(M):
     """``(D⁻¹MD, d)``, ``D = diag(d)`` powers of two: off-diagonal row and column 1-norms of similar size.
 
     The scaling loop of EISPACK ``balanc`` / LAPACK ``dgebal`` without permutations (radix 2,
-    a row/column pair rescaled while that shrinks their norm sum by 5 % or more).
+    a row/column pair rescaled while that shrinks their norm sum by 5 % or more). The sums
+    and rescalings run over the off-diagonal entries that are not exact zeros, listed once (a
+    power-of-two scaling keeps a zero zero): the dense loop's bits, as a zero adds nothing to
+    a sum and scales to itself; the augmented matrices are ~90 % zeros.
     """
     n = M.shape[0]
     Mb = M.copy()
     d = np.ones(n)
+    # the off-diagonal non-zeros of each row (their columns) and of each column (their rows),
+    # in ascending order, as the dense loop adds them
+    row_nz = np.empty((n, n), np.int64)
+    col_nz = np.empty((n, n), np.int64)
+    n_row = np.zeros(n, np.int64)
+    n_col = np.zeros(n, np.int64)
+    for i in range(n):
+        for j in range(n):
+            if j != i and Mb[i, j] != 0.0:
+                row_nz[i, n_row[i]] = j
+                n_row[i] += 1
+            if j != i and Mb[j, i] != 0.0:
+                col_nz[i, n_col[i]] = j
+                n_col[i] += 1
     converged = False
     while not converged:
         converged = True
         for i in range(n):
             c = 0.0
             r = 0.0
-            for j in range(n):
-                if j != i:
-                    c += abs(Mb[j, i])
-                    r += abs(Mb[i, j])
+            for q in range(n_col[i]):
+                c += abs(Mb[col_nz[i, q], i])
+            for q in range(n_row[i]):
+                r += abs(Mb[i, row_nz[i, q]])
             if c == 0.0 or r == 0.0 or not (math.isfinite(c) and math.isfinite(r)):
                 continue
             s = c + r
@@ -217,9 +234,11 @@ def balance(M):
             if (c + r) / f < 0.95 * s:
                 converged = False
                 d[i] *= f
-                for j in range(n):
-                    Mb[i, j] /= f
-                    Mb[j, i] *= f
+                Mb[i, i] = Mb[i, i] / f * f  # (the dense loop divides the diagonal, then multiplies it)
+                for q in range(n_row[i]):
+                    Mb[i, row_nz[i, q]] /= f
+                for q in range(n_col[i]):
+                    Mb[col_nz[i, q], i] *= f
     return Mb, d
 
 
