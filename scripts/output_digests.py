@@ -89,7 +89,8 @@ def digests() -> dict[str, str]:
     out = simulate_batch(system, np.linspace(600, 1050, 64), 1.0, np.radians(1.0))
     feed("simulate_batch", out["delta"], out["states"], out["t_diverged"], out["n_events"])
     sets = MatrixSets(system)
-    feed("matrix_sets", sets.mat[sets.slots(np.linspace(300.0, 1500.0, 97))])
+    slots = sets.slots(np.linspace(300.0, 1500.0, 97))  # (first: it grows the array)
+    feed("matrix_sets", sets.mat[slots])
     return {k: h.hexdigest() for k, h in streams.items()}
 
 
