@@ -115,7 +115,7 @@ class FinFlutterVectorEnv(VectorEnv):
         self._n_clipped = np.zeros(N, np.int64)
         self._autoreset = np.zeros(N, bool)  # NEXT_STEP: the sub-envs that the next step resets
         self._resetting = False  # whether any does
-        self._n_ended = False  # whether any sub-env ended in the last step
+        self._any_ended = False  # whether any sub-env ended in the last step
         self._skip_noise = np.zeros(N, bool)
         self._scenarios = [None] * N
         self._history: list[list[np.ndarray]] = [[] for _ in range(min(N, RENDER_ENVS))]
@@ -336,9 +336,9 @@ class FinFlutterVectorEnv(VectorEnv):
                 "fin_angle_deg": vals[step_pass.V_FIN_DEG], "command_deg": vals[step_pass.V_CMD_DEG],
                 "voltage_aug_v": vals[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
                 "t": vals[step_pass.V_T], "substep_s": vals[step_pass.V_SUBSTEP]}
-        self._n_ended = n_ended = bool(flags[step_pass.F_TERMINATED:].any())  # (one call for both rows)
+        self._any_ended = ended = bool(flags[step_pass.F_TERMINATED:].any())  # (one call for both rows)
         reasons = None
-        if n_ended:
+        if ended:
             done = terminated | truncated
             reasons = np.full(N, None, dtype=object)
             t_div = bs.t_diverged
@@ -368,7 +368,7 @@ class FinFlutterVectorEnv(VectorEnv):
         obs, reward, term, trunc, vals = self._advance(actions)
         if not resetting:
             info = vals.info()
-            if self._n_ended:  # (else nothing ended: the flags stay all false)
+            if self._any_ended:  # (else nothing ended: the flags stay all false)
                 self._autoreset, self._resetting = term | trunc, True
             return obs, reward, term, trunc, info
         # NEXT_STEP autoreset: these envs start a new episode instead
@@ -385,7 +385,7 @@ class FinFlutterVectorEnv(VectorEnv):
     def _step_same(self, actions):
         """SAME_STEP autoreset: finished sub-envs reset now; their last obs/info in final_obs/final_info."""
         obs, reward, term, trunc, vals = self._advance(actions)
-        if not self._n_ended:
+        if not self._any_ended:
             return obs, reward, term, trunc, vals.info()
         done = term | trunc
         idx = np.flatnonzero(done)
