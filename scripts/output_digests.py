@@ -21,6 +21,7 @@ import hashlib
 import json
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -100,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--compare", nargs=2, metavar=("A", "B"), help="compare two digest files")
     args = ap.parse_args(argv)
     if args.compare:
-        a, b = (json.load(open(p)) for p in args.compare)
+        a, b = (json.loads(Path(p).read_text()) for p in args.compare)
         differ = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
         names = (": " + ", ".join(differ)) if differ else ""
         print(f"{len(a)} / {len(b)} streams; {len(differ)} differ{names}")
@@ -109,8 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("give an output file or --compare A B")
     warnings.filterwarnings("ignore", category=DeprecationWarning)
     res = digests()
-    with open(args.out, "w") as f:
-        json.dump(res, f, indent=1)
+    Path(args.out).write_text(json.dumps(res, indent=1))
     print(f"{len(res)} streams -> {args.out}")
     return 0
 

@@ -115,7 +115,6 @@ class FinFlutterVectorEnv(VectorEnv):
         self._n_clipped = np.zeros(N, np.int64)
         self._autoreset = np.zeros(N, bool)  # NEXT_STEP: the sub-envs that the next step resets
         self._resetting = False  # whether any does
-        self._any_ended = False  # whether any sub-env ended in the last step
         self._skip_noise = np.zeros(N, bool)
         self._scenarios = [None] * N
         self._history: list[list[np.ndarray]] = [[] for _ in range(min(N, RENDER_ENVS))]
@@ -336,9 +335,8 @@ class FinFlutterVectorEnv(VectorEnv):
                 "fin_angle_deg": vals[step_pass.V_FIN_DEG], "command_deg": vals[step_pass.V_CMD_DEG],
                 "voltage_aug_v": vals[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
                 "t": vals[step_pass.V_T], "substep_s": vals[step_pass.V_SUBSTEP]}
-        self._any_ended = ended = bool(flags[step_pass.F_TERMINATED:].any())  # (one call for both rows)
-        reasons = None
-        if ended:
+        reasons = None  # (set below exactly when some sub-env ended: _StepValues.ended)
+        if flags[step_pass.F_TERMINATED:].any():  # (one call for both rows)
             done = terminated | truncated
             reasons = np.full(N, None, dtype=object)
             t_div = bs.t_diverged
@@ -368,7 +366,7 @@ class FinFlutterVectorEnv(VectorEnv):
         obs, reward, term, trunc, vals = self._advance(actions)
         if not resetting:
             info = vals.info()
-            if self._any_ended:  # (else nothing ended: the flags stay all false)
+            if vals.ended:  # (else nothing ended: the flags stay all false)
                 self._autoreset, self._resetting = term | trunc, True
             return obs, reward, term, trunc, info
         # NEXT_STEP autoreset: these envs start a new episode instead
@@ -385,7 +383,7 @@ class FinFlutterVectorEnv(VectorEnv):
     def _step_same(self, actions):
         """SAME_STEP autoreset: finished sub-envs reset now; their last obs/info in final_obs/final_info."""
         obs, reward, term, trunc, vals = self._advance(actions)
-        if not self._any_ended:
+        if not vals.ended:
             return obs, reward, term, trunc, vals.info()
         done = term | trunc
         idx = np.flatnonzero(done)
@@ -419,6 +417,11 @@ class _StepValues:
 
     def __init__(self, vals: dict, reasons: np.ndarray | None):
         self.vals, self.reasons = vals, reasons
+
+    @property
+    def ended(self) -> bool:
+        """Whether some sub-env terminated or was truncated in this step (it then has a reason)."""
+        return self.reasons is not None
 
     def copy(self) -> _StepValues:
         vals = {k: ({kk: vv.copy() for kk, vv in v.items()} if isinstance(v, dict) else v.copy())
