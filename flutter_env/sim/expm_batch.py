@@ -1,20 +1,15 @@
-"""Compiled matrix exponentials and hold maps of the fast integrator's modes, many at once.
+"""Compiled matrix exponentials of the fast integrator's modes: Padé, balancing, products, solve.
 
 ``e^M`` is the Padé approximant ``r_m(M) = (V - U)⁻¹(V + U)`` of degree ``m = 3, 5, 7, 9``
 or ``13`` chosen by ``‖M‖₁ ≤ θ_m`` (scaling and squaring beyond ``θ13``; Higham 2005, the
 algorithm of ``scipy.linalg.expm``) after a power-of-two balancing ``D⁻¹MD`` (an exact
 similarity; the model's augmented matrices have norms ~1e11 from the gear scales).
 
-One mode's matrix set (:func:`mode_set`, see :func:`flutter_env.sim.matrices.discretise`)
-takes one exponential of the augmented matrix over the finest step ``h/2^K`` and ``K``
-squarings of ``T = [Φ | Γ0 | Γ1]``::
-
-    Φ' = Φ²,   Γ0' = ΦΓ0 + Γ0,   Γ1' = (ΦΓ1 + Γ0[:, ramps] + Γ1)/2    (the doubled step)
-
-:func:`mode_sets` fills the sets of many speeds × modes in one parallel call. Small dense
-linear algebra written out in loops: BLAS/LAPACK calls on 30×30 matrices gain nothing
-from threads, and a threaded OpenBLAS on a busy machine turns a 30 µs expm into
-milliseconds (measured: 7.6 ms against 0.03 ms single-threaded).
+The products, the Padé sums and the solve can work on a subset of rows, the other rows
+given (:func:`pade_rows`): how :mod:`flutter_env.sim.mode_sets` reuses the rows of a mode
+that do not depend on the flight speed. Small dense linear algebra written out in loops:
+BLAS/LAPACK calls on 30×30 matrices gain nothing from threads, and a threaded OpenBLAS on a
+busy machine turns a 30 µs expm into milliseconds (measured: 7.6 ms against 0.03 ms single-threaded).
 """
 
 from __future__ import annotations
@@ -22,15 +17,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
-
-from flutter_env.model.jit import parallel_and_serial
+from numba import njit
 
 #: ``θ_m``: largest ``‖M‖₁`` for which the degree-``m`` Padé approximant is exact to round-off.
 _THETA = np.array([1.495585217958292e-2, 2.539398330063230e-1, 9.504178996162932e-1,
                    2.097847961257068e0, 5.371920351148152e0])
 #: Padé coefficients ``b_0..b_m`` of degrees 3, 5, 7, 9 (rows, zero padded) and 13.
-_PADE = np.array([[120.0, 60.0, 12.0, 1.0] + [0.0] * 6,
+PADE = np.array([[120.0, 60.0, 12.0, 1.0] + [0.0] * 6,
                   [30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0] + [0.0] * 4,
                   [17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0, 0.0, 0.0],
                   [17643225600.0, 8821612800.0, 2075673600.0, 302702400.0, 30270240.0, 2162160.0,
@@ -41,84 +34,117 @@ _PADE13 = np.array([64764752532480000.0, 32382376266240000.0, 7771770303897600.0
 
 
 @njit(cache=True)
-def _matmul_into(A, B, C) -> None:
-    """``C = A B``, two rows of ``C`` per pass over ``B`` (each row of ``B`` loaded once for both).
+def matmul_rows(A, B, C, rows, m: int) -> None:
+    """``C[i] = A[i, :m] B[:m]`` for each row ``i`` in ``rows`` (the other rows of ``C`` untouched).
 
-    Each entry's terms are added in ``k`` order and exact zeros of ``A`` skipped, as in the
-    plain row-by-row loop: the same bits.
+    Two rows of ``C`` per pass over ``B`` (each row of ``B`` loaded once for both). Each
+    entry's terms are added in ``k`` order and exact zeros of ``A`` skipped, as in the plain
+    row-by-row loop: the same bits, whichever rows are paired.
     """
-    n, m, p = A.shape[0], A.shape[1], B.shape[1]
-    C[:, :] = 0.0
-    for i in range(0, n - 1, 2):
+    p = B.shape[1]
+    for r in rows:
+        for j in range(p):
+            C[r, j] = 0.0
+    n_rows = rows.size
+    for q in range(0, n_rows - 1, 2):
+        i, i1 = rows[q], rows[q + 1]
         for k in range(m):
             a0 = A[i, k]
-            a1 = A[i + 1, k]
+            a1 = A[i1, k]
             if a0 != 0.0 and a1 != 0.0:
                 for j in range(p):
                     b = B[k, j]
                     C[i, j] += a0 * b
-                    C[i + 1, j] += a1 * b
+                    C[i1, j] += a1 * b
             elif a0 != 0.0:
                 for j in range(p):
                     C[i, j] += a0 * B[k, j]
             elif a1 != 0.0:
                 for j in range(p):
-                    C[i + 1, j] += a1 * B[k, j]
-    if n % 2:
+                    C[i1, j] += a1 * B[k, j]
+    if n_rows % 2:
+        i = rows[n_rows - 1]
         for k in range(m):
-            a = A[n - 1, k]
+            a = A[i, k]
             if a != 0.0:
                 for j in range(p):
-                    C[n - 1, j] += a * B[k, j]
+                    C[i, j] += a * B[k, j]
 
 
 @njit(cache=True)
 def _matmul(A, B):
     C = np.empty((A.shape[0], B.shape[1]))
-    _matmul_into(A, B, C)
+    matmul_rows(A, B, C, np.arange(A.shape[0]), A.shape[1])
     return C
 
 
 @njit(cache=True)
-def _solve(A, B):
-    """``A⁻¹ B`` by Gaussian elimination with partial pivoting."""
-    n = A.shape[0]
-    M = A.copy()
-    X = B.copy()
+def solve_rows(LU, Xf, X, rows, is_row) -> int:
+    """Rows ``rows`` of ``X = A⁻¹B`` by Gaussian elimination with partial pivoting, in place.
+
+    On entry ``LU`` holds ``A`` and ``Xf`` holds ``B`` in the rows ``rows``; on exit those rows
+    hold ``A``'s eliminated rows, ``B``'s forward-eliminated rows and (``X``) the solution.
+    With every row in ``rows`` this is the whole solve. With a subset, the other rows must
+    already hold their final values in all three arrays, from a solve of a matrix that
+    agrees with ``A`` in those rows and has zeros in their columns of ``rows``
+    (:mod:`flutter_env.sim.mode_sets`): those rows are then eliminated only by one another,
+    so their values are those of this matrix too, bit for bit. Returns 0, 1 when rows were
+    swapped (every row given), -1 when a subset would need a swap (nothing usable then).
+    """
+    n = LU.shape[0]
+    status = 0
     for k in range(n):
         p = k
-        big = abs(M[k, k])
-        for i in range(k + 1, n):
-            if abs(M[i, k]) > big:
-                big, p = abs(M[i, k]), i
+        big = abs(LU[k, k])
+        for i in rows:
+            if i > k and abs(LU[i, k]) > big:
+                big, p = abs(LU[i, k]), i
         if p != k:
+            if rows.size < n:
+                return -1
+            status = 1
             for j in range(n):
-                M[k, j], M[p, j] = M[p, j], M[k, j]
-            for j in range(X.shape[1]):
-                X[k, j], X[p, j] = X[p, j], X[k, j]
-        piv = M[k, k]
-        for i in range(k + 1, n):
-            f = M[i, k] / piv
+                LU[k, j], LU[p, j] = LU[p, j], LU[k, j]
+            for j in range(Xf.shape[1]):
+                Xf[k, j], Xf[p, j] = Xf[p, j], Xf[k, j]
+        piv = LU[k, k]
+        for i in rows:
+            if i <= k:
+                continue
+            f = LU[i, k] / piv
             if f != 0.0:
                 for j in range(k, n):
-                    M[i, j] -= f * M[k, j]
-                for j in range(X.shape[1]):
-                    X[i, j] -= f * X[k, j]
+                    LU[i, j] -= f * LU[k, j]
+                for j in range(Xf.shape[1]):
+                    Xf[i, j] -= f * Xf[k, j]
     # back substitution by rows (each entry's terms subtracted in the same order as a dot
     # product would, so the same bits; the rows are SIMD loops)
     for k in range(n - 1, -1, -1):
+        if not is_row[k]:
+            continue
+        for j in range(X.shape[1]):
+            X[k, j] = Xf[k, j]
         for i in range(k + 1, n):
-            f = M[k, i]
+            f = LU[k, i]
             for j in range(X.shape[1]):
                 X[k, j] -= f * X[i, j]
-        piv = M[k, k]
+        piv = LU[k, k]
         for j in range(X.shape[1]):
             X[k, j] = X[k, j] / piv
+    return status
+
+
+@njit(cache=True)
+def _solve(A, B):
+    """``A⁻¹ B`` (:func:`solve_rows` over every row)."""
+    n = A.shape[0]
+    X = np.empty_like(B)
+    solve_rows(A.copy(), B.copy(), X, np.arange(n), np.ones(n, np.bool_))
     return X
 
 
 @njit(cache=True)
-def _one_norm(A) -> float:
+def one_norm(A) -> float:
     nrm = 0.0
     for j in range(A.shape[1]):
         s = 0.0
@@ -128,26 +154,48 @@ def _one_norm(A) -> float:
     return nrm
 
 
-@njit(cache=True)
-def _pade_low(A, b):
-    """``r_m(A)`` for odd ``m <= 9`` (``b`` its coefficients).
+#: Work matrices of :func:`pade_rows` (``W[i]``): ``A²``, two power buffers, ``U0``, ``V``, ``U``,
+#: the eliminated ``V - U``, the forward-eliminated ``V + U`` and the result.
+PADE_WORK = 9
 
-    ``U = A Σ b_{2j+1} A^{2j}``, ``V = Σ b_{2j} A^{2j}``.
+
+@njit(cache=True)
+def pade_rows(A, b, rows, is_row, W) -> int:
+    """Rows ``rows`` of ``r_m(A)`` for odd ``m <= 9`` (``b`` its coefficients) into ``W[8]``.
+
+    ``U = A Σ b_{2j+1} A^{2j}``, ``V = Σ b_{2j} A^{2j}``, ``r_m = (V - U)⁻¹(V + U)``, each
+    intermediate in its work matrix of ``W`` (:data:`PADE_WORK`), entry by entry in the order
+    of the NumPy expressions ``b1·I + b3·A²``, ``U0 += b5·A⁴``, ...; ``is_row`` flags ``rows``.
+    With a subset of rows, the other rows of ``W[0]``, ``W[3]`` and ``W[6:9]`` must hold those of
+    a matrix that agrees with ``A`` in them and has zeros in their columns of ``rows``
+    (:func:`solve_rows`). Returns :func:`solve_rows`' status.
     """
     m = 3
     while m < b.size - 1 and b[m + 1] != 0.0:
         m += 2
-    eye = np.eye(A.shape[0])
-    A2 = _matmul(A, A)
+    n = A.shape[0]
+    A2, U0, V, U, LU, Xf = W[0], W[3], W[4], W[5], W[6], W[7]
+    matmul_rows(A, A, A2, rows, n)
+    for i in rows:
+        for j in range(n):
+            e = 1.0 if i == j else 0.0
+            U0[i, j] = b[1] * e + b[3] * A2[i, j]
+            V[i, j] = b[0] * e + b[2] * A2[i, j]
     P = A2
-    U0 = b[1] * eye + b[3] * A2
-    V = b[0] * eye + b[2] * A2
     for j in range(2, (m + 1) // 2):
-        P = _matmul(P, A2)
-        U0 += b[2 * j + 1] * P
-        V += b[2 * j] * P
-    U = _matmul(A, U0)
-    return _solve(V - U, V + U)
+        Pn = W[1 + j % 2]  # (A⁴ in W[1], A⁶ in W[2], A⁸ in W[1]: never the power it is made from)
+        matmul_rows(P, A2, Pn, rows, n)
+        for i in rows:
+            for c in range(n):
+                U0[i, c] += b[2 * j + 1] * Pn[i, c]
+                V[i, c] += b[2 * j] * Pn[i, c]
+        P = Pn
+    matmul_rows(A, U0, U, rows, n)
+    for i in rows:
+        for j in range(n):
+            LU[i, j] = V[i, j] - U[i, j]
+            Xf[i, j] = V[i, j] + U[i, j]
+    return solve_rows(LU, Xf, W[8], rows, is_row)
 
 
 @njit(cache=True)
@@ -166,15 +214,27 @@ def _pade13(X):
 
 
 @njit(cache=True)
+def pade_degree(nrm: float) -> int:
+    """Row of :data:`PADE` (degrees 3, 5, 7, 9) exact for ``‖A‖₁ = nrm``; 4: degree 13 (and squaring)."""
+    for d in range(4):
+        if nrm <= _THETA[d]:
+            return d
+    return 4
+
+
+@njit(cache=True)
 def expm(A):
     """``e^A`` by Padé with scaling and squaring, the degree chosen by ``‖A‖₁`` (Higham 2005).
 
     Meant for a balanced, moderately sized matrix (:func:`balance`).
     """
-    nrm = _one_norm(A)
-    for d in range(4):
-        if nrm <= _THETA[d]:
-            return _pade_low(A, _PADE[d])
+    nrm = one_norm(A)
+    d = pade_degree(nrm)
+    if d < 4:
+        n = A.shape[0]
+        W = np.empty((PADE_WORK, n, n))
+        pade_rows(A, PADE[d], np.arange(n), np.ones(n, np.bool_), W)
+        return W[8].copy()
     sq = 0
     if nrm > _THETA[4]:
         sq = int(math.ceil(math.log2(nrm / _THETA[4])))
@@ -251,143 +311,3 @@ def balanced_expm(M):
         for j in range(E.shape[1]):
             E[i, j] *= d[i] / d[j]
     return E
-
-
-@njit(cache=True)
-def augmented(A, B, tau: float, ramps, size: int = 0):
-    """``Mτ`` of ``ξ = (x, u, r)``: ``ẋ = Ax + Bu``, ``u̇[ramps] = r/τ``, ``ṙ = 0``.
-
-    The top rows of ``e^{Mτ}`` are ``[Φ | Γ0 | Γ1]`` (see :func:`flutter_env.sim.matrices.hold_maps`).
-    ``size`` > ``n + m + nr`` pads ``M`` with zero rows and columns (see :func:`padded_size`).
-    """
-    n, m, nr = A.shape[0], B.shape[1], ramps.size
-    w = max(size, n + m + nr)
-    M = np.zeros((w, w))
-    for i in range(n):
-        for j in range(n):
-            M[i, j] = A[i, j] * tau
-        for j in range(m):
-            M[i, n + j] = B[i, j] * tau
-    for j in range(nr):
-        M[n + ramps[j], n + m + j] = 1.0
-    return M
-
-
-@njit(cache=True)
-def padded_size(w: int) -> int:
-    """``w`` rounded up to a multiple of 4.
-
-    A zero row and column added to the augmented matrix leave every other entry of its
-    exponential (and of the squarings) bit for bit as they are: each product term they add
-    is an exact zero, skipped (``_matmul``) or subtracted from a ``+0``-preserving sum, and the
-    pivot search never picks a zero row. They make every row of a product a whole number of
-    4-wide SIMD vectors, which the compiled loops run ~20 % faster (measured on 27 → 28).
-    """
-    return -(-w // 4) * 4
-
-
-@njit(cache=True)
-def _put_level(T, out, n: int, extra, acc) -> None:
-    """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded.
-
-    ``out``'s rows bound the columns of ``T`` read (``T`` may carry zero padding columns);
-    ``acc`` is a work array of ``extra``'s shape[0] rows and ``T``'s columns. The appended rows
-    are summed over ``i`` in ascending order, a row at a time (SIMD), as a dot product would.
-    """
-    w, ne = out.shape[0], extra.shape[0]
-    acc[:, :] = 0.0
-    for i in range(n):
-        for r in range(ne):
-            e = extra[r, i]
-            for j in range(acc.shape[1]):
-                acc[r, j] += e * T[i, j]
-    for j in range(w):
-        for i in range(n):
-            out[j, i] = T[i, j]
-        for r in range(ne):
-            out[j, n + r] = acc[r, j]
-        for c in range(n + ne, out.shape[1]):
-            out[j, c] = 0.0
-
-
-@njit(cache=True)
-def _double_step(T, new, P, n: int, m: int, ramps) -> None:
-    """``new`` = ``[Φ|Γ0|Γ1]`` of step ``2τ`` from ``T``, that of ``τ`` (formulas in the module doc).
-
-    ``P`` is an ``(n, n)`` work array (a contiguous copy of ``Φ``).
-    """
-    P[:, :] = T[:, :n]
-    _matmul_into(P, T, new)
-    for i in range(n):
-        for j in range(n, n + m):
-            new[i, j] += T[i, j]
-        for j in range(ramps.size):
-            c = n + m + j
-            new[i, c] = 0.5 * (new[i, c] + T[i, n + ramps[j]] + T[i, c])
-
-
-@njit(cache=True)
-def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
-    """``out[k]`` (k = 0..K): the level-``k`` maps over ``h/2^k`` of one mode (``discretise``'s layout)."""
-    n, m = A.shape[0], B.shape[1]
-    E = balanced_expm(augmented(A, B, h / 2.0 ** K, ramps, padded_size(n + m + ramps.size)))
-    T = E[:n, :].copy()
-    new = np.empty_like(T)
-    P = np.empty((n, n))
-    acc = np.empty((extra.shape[0], T.shape[1]))
-    for k in range(K, -1, -1):
-        _put_level(T, out[k], n, extra, acc)
-        if k > 0:
-            _double_step(T, new, P, n, m, ramps)
-            T, new = new, T
-
-
-def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
-    """``mat[slots[s], c, q] = mode_set(A[s, c, q], B[s, c, q])`` for every speed ``s`` and mode."""
-    n_modes = A.shape[1] * A.shape[2]
-    for t in prange(A.shape[0] * n_modes):
-        s = t // n_modes
-        c = (t % n_modes) // A.shape[2]
-        q = t % A.shape[2]
-        mode_set(A[s, c, q], B[s, c, q], h, K, ramps, extra, mat[slots[s], c, q])
-
-
-def _mode_sets_poly(CA, CB, speeds, h: float, K: int, ramps, extra, mat, slots, finite) -> None:
-    """:func:`_mode_sets` with the mode matrices of each speed ``V`` evaluated here, per mode.
-
-    ``A = CA[0] + V (CA[1] + V CA[2])`` (``B`` from ``CB`` alike; the coefficients of
-    :func:`flutter_env.sim.matrices.speed_polynomial`), entry by entry in that order, as the
-    NumPy form did, in each task's own small arrays (no ``(S, 2, 3, n, n)`` temporaries).
-    ``finite[s]`` is cleared where a speed's matrices have a non-finite entry (its sets are
-    then not computed).
-    """
-    n_modes = CA.shape[1] * CA.shape[2]
-    n, m = CA.shape[3], CB.shape[4]
-    for t in prange(speeds.size * n_modes):
-        s = t // n_modes
-        c = (t % n_modes) // CA.shape[2]
-        q = t % CA.shape[2]
-        V = speeds[s]
-        A = np.empty((n, n))
-        B = np.empty((n, m))
-        ok = True
-        for i in range(n):
-            for j in range(n):
-                A[i, j] = CA[0, c, q, i, j] + V * (CA[1, c, q, i, j] + V * CA[2, c, q, i, j])
-                ok = ok and math.isfinite(A[i, j])
-            for j in range(m):
-                B[i, j] = CB[0, c, q, i, j] + V * (CB[1, c, q, i, j] + V * CB[2, c, q, i, j])
-                ok = ok and math.isfinite(B[i, j])
-        if ok:
-            mode_set(A, B, h, K, ramps, extra, mat[slots[s], c, q])
-        else:
-            finite[s] = False
-
-
-#: :func:`_mode_sets` over every core, and on one thread (a few speeds: no thread wake-up, which
-#: on a busy machine costs more than the work).
-mode_sets, mode_sets_serial = parallel_and_serial(_mode_sets)
-#: :func:`_mode_sets_poly` over every core, and on one thread.
-mode_sets_poly, mode_sets_poly_serial = parallel_and_serial(_mode_sets_poly)
-#: Fewest new speeds of one call worth the parallel :data:`mode_sets`.
-PARALLEL_SPEEDS = 8

@@ -21,7 +21,7 @@ One substep ``h`` (default :data:`DEFAULT_SUBSTEP`)::
 * **Stiff linear part exact.** ``Φ, Γ0, Γ1`` of each mode come from one ``expm`` of the
   block matrix ``[[A, B, 0], [0, 0, R/h], [0, 0, 0]]·h`` (balanced first: the raw matrix
   has a norm ~1e11 from the gear scales; a compiled Padé expm, not threaded BLAS; over
-  the finest level ``h/2^K``, the coarser ones squared up, :mod:`flutter_env.sim.expm_batch`).
+  the finest level ``h/2^K``, the coarser ones squared up, :mod:`flutter_env.sim.mode_sets`).
   The 60 kHz gear and 5 kHz motor modes are propagated exactly, whatever ``h``.
 * **Switches located.** A freeplay corner (``s = switch_row·x = ±e``) or a saturation
   bound crossed inside a substep is found by bisection on the precomputed maps over

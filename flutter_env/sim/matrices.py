@@ -3,7 +3,7 @@
 Per freeplay regime (contact/gap) and voltage-saturation mode, ``Φ = e^{Ah}``, ``Γ0`` and
 ``Γ1`` (zero-order hold and ramp responses) at every bisection level ``h/2^k`` come from
 one balanced ``expm`` of the augmented matrix over the finest level and squarings
-(:mod:`flutter_env.sim.expm_batch`, compiled); :class:`MatrixSets` keeps them for every
+(:mod:`flutter_env.sim.mode_sets`, compiled); :class:`MatrixSets` keeps them for every
 speed seen and computes all the new speeds of a reset in one parallel call (see
 :mod:`flutter_env.sim.fast` for the method).
 """
@@ -21,6 +21,7 @@ from flutter_env.model.assembly import IN_DF, IN_DU, IN_TB, FinActuatorSystem
 from flutter_env.model.screw_fork import fork_force_vectors
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim import expm_batch as eb
+from flutter_env.sim import mode_sets as ms
 
 #: Default substep [s] (4 per 1 ms control step); chosen by the accuracy study in the tests.
 DEFAULT_SUBSTEP = 2.5e-4
@@ -49,10 +50,10 @@ def hold_maps(A: np.ndarray, B: np.ndarray, tau: float, ramps: Sequence[int] = (
 
     ``Φ = e^{Aτ}``, ``Γ0 = ∫_0^τ e^{A(τ-s)} ds B`` (zero-order hold) and ``Γ1`` the
     response to unit ramps ``s/τ`` of the inputs ``ramps`` (``(n, len(ramps))``):
-    the top rows of ``e^{Mτ}`` (:func:`flutter_env.sim.expm_batch.augmented`).
+    the top rows of ``e^{Mτ}`` (:func:`flutter_env.sim.mode_sets.augmented`).
     """
     n, m = A.shape[0], B.shape[1]
-    M = eb.augmented(np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float),
+    M = ms.augmented(np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float),
                      float(tau), np.asarray(ramps, dtype=np.int64).reshape(-1))
     E = balanced_expm(M)
     return E[:n, :n].copy(), E[:n, n:n + m].copy(), E[:n, n + m:].copy()
@@ -75,11 +76,11 @@ def discretise(A: np.ndarray, B: np.ndarray, h: float, levels: int, extra_rows: 
     ``Γ1_{k-1} = (Φ_kΓ1_k + Γ0_k + Γ1_k)/2`` (the ramp over the doubled interval).
     ``extra_rows`` (2, n) append ``extra_rows·M`` (switching value, PID part); zero
     padding to :func:`n_out`. Returned transposed: shape (K+1, n+8, n_out(n))
-    (:func:`flutter_env.sim.expm_batch.mode_set`).
+    (:func:`flutter_env.sim.mode_sets.mode_set`).
     """
     n = A.shape[0]
     out = np.zeros((int(levels) + 1, n + kr.NXI, n_out(n)))
-    eb.mode_set(np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float), float(h),
+    ms.mode_set(np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B, dtype=float), float(h),
                 int(levels), _RAMPS, np.ascontiguousarray(extra_rows, dtype=float), out)
     return out
 
@@ -215,6 +216,8 @@ class MatrixSets:
         self._n_used = 0  # slots 0.._n_used-1 have been handed out (held or in _free)
         self._extra = np.ascontiguousarray(kernel_rows(system)[2:4])
         self._poly = speed_polynomial(system)
+        self._speed_rows = (None if self._poly is None else
+                            ms.SpeedRows(*self._poly, self.substep, self.levels, _RAMPS, self._extra))
         self.mat = np.empty((max(1, int(capacity)), 2, 3, self.levels + 1, self.n + kr.NXI, n_out(self.n)))
         self.n_computed = 0
         self.seconds_computing = 0.0
@@ -260,17 +263,19 @@ class MatrixSets:
         t0 = time.perf_counter()
         slots = self._take_slots(len(new))
         speeds = np.array(new)
-        parallel = len(new) >= eb.PARALLEL_SPEEDS
+        parallel = len(new) >= ms.PARALLEL_SPEEDS
         if self._poly is not None:  # the mode matrices evaluated inside the compiled call, per mode
             finite = np.ones(speeds.size, np.bool_)
-            fill = eb.mode_sets_poly if parallel else eb.mode_sets_poly_serial
-            fill(*self._poly, speeds, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots, finite)
+            self._speed_rows.prepare(float(speeds[0]))
+            fill = ms.mode_sets_poly if parallel else ms.mode_sets_poly_serial
+            fill(*self._poly, speeds, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots, finite,
+                 *self._speed_rows.args)
             ok = bool(finite.all())
         else:
             A, B = self._mode_arrays(speeds)
             ok = bool(np.isfinite(A).all() and np.isfinite(B).all())
             if ok:
-                fill = eb.mode_sets if parallel else eb.mode_sets_serial
+                fill = ms.mode_sets if parallel else ms.mode_sets_serial
                 fill(A, B, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots)
         if not ok:
             self._free.extend(slots.tolist())  # (no speed of this call is registered: its slots are free)
@@ -316,7 +321,7 @@ def matrix_sets(system: FinActuatorSystem, substep: float = DEFAULT_SUBSTEP,
     """
     per = _CACHES.setdefault(system, {})
     key = (float(substep), int(levels))
-    ms = per.get(key)
-    if ms is None or len(ms) >= SHARED_CACHE_SPEEDS:
-        ms = per[key] = MatrixSets(system, substep, levels)
-    return ms
+    sets = per.get(key)
+    if sets is None or len(sets) >= SHARED_CACHE_SPEEDS:
+        sets = per[key] = MatrixSets(system, substep, levels)
+    return sets

@@ -13,6 +13,7 @@ from flutter_env.model.assembly import FinActuatorSystem
 from flutter_env.model.friction import TABLE4_RANGES
 from flutter_env.model.parameters import default_params
 from flutter_env.sim import expm_batch as eb
+from flutter_env.sim import mode_sets as msets
 from flutter_env.sim.matrices import (
     _RAMPS,
     DEFAULT_LEVELS,
@@ -43,7 +44,7 @@ def _scipy_set(A, B, h, K, extra, n_out):
     n = A.shape[0]
     out = np.zeros((K + 1, n + 8, n_out))
     for k in range(K + 1):
-        M = eb.augmented(A, np.ascontiguousarray(B), h / 2**k, _RAMPS)
+        M = msets.augmented(A, np.ascontiguousarray(B), h / 2**k, _RAMPS)
         Mb, (sc, _) = sla.matrix_balance(M, permute=False, separate=True)
         T = (sla.expm(Mb) * sc[:, None] / sc[None, :])[:n]
         out[k, :, :n] = T.T
@@ -64,7 +65,7 @@ def test_expm_matches_scipy_in_every_pade_degree(scale):
 def test_balancing_is_an_exact_power_of_two_similarity():
     system = _system()
     A, B = mode_matrices(system, 800.0)[1][0]
-    M = eb.augmented(A, np.ascontiguousarray(B), DEFAULT_SUBSTEP, _RAMPS)
+    M = msets.augmented(A, np.ascontiguousarray(B), DEFAULT_SUBSTEP, _RAMPS)
     Mb, d = eb.balance(M)
     assert np.all(np.log2(d) == np.round(np.log2(d)))
     assert np.array_equal(Mb, M * d[None, :] / d[:, None])
@@ -120,8 +121,8 @@ def test_batched_sets_equal_one_at_a_time_and_released_slots_are_reused():
 def _rowwise_reference_set(A, B, h, K, extra):
     """One mode's levels from the unpadded expm and plain dot products (the order the kernels must keep)."""
     n, m = A.shape[0], B.shape[1]
-    M = eb.augmented(A, np.ascontiguousarray(B), h / 2.0 ** K, _RAMPS)
-    assert M.shape[0] == n + m + _RAMPS.size and eb.padded_size(M.shape[0]) > M.shape[0]
+    M = msets.augmented(A, np.ascontiguousarray(B), h / 2.0 ** K, _RAMPS)
+    assert M.shape[0] == n + m + _RAMPS.size and msets.padded_size(M.shape[0]) > M.shape[0]
     T = eb.balanced_expm(M)[:n].copy()
     levels = {}
     for k in range(K, -1, -1):
@@ -148,7 +149,7 @@ def test_mode_set_padding_and_row_loops_are_bit_exact():
     K = 3
     extra = np.ascontiguousarray(kernel_rows(system)[2:4])
     out = np.zeros((K + 1, n + 8, MatrixSets(system).mat.shape[-1]))
-    eb.mode_set(A, B, DEFAULT_SUBSTEP, K, _RAMPS, extra, out)
+    msets.mode_set(A, B, DEFAULT_SUBSTEP, K, _RAMPS, extra, out)
     ref = _rowwise_reference_set(A, B, DEFAULT_SUBSTEP, K, extra)
     for k, (T, ext) in ref.items():
         assert np.array_equal(out[k, :, :n], T.T), k
@@ -168,7 +169,7 @@ def test_sets_from_the_speed_polynomial_in_the_compiled_call_equal_numpy_evaluat
     A, B = (np.add(c[0], np.multiply(V, np.add(c[1], np.multiply(V, c[2])))) for c in (CA, CB))
     mat = np.empty((n_speeds, *sets.mat.shape[1:]))
     extra = np.ascontiguousarray(kernel_rows(system)[2:4])
-    eb.mode_sets_serial(A, B, DEFAULT_SUBSTEP, DEFAULT_LEVELS, _RAMPS, extra, mat, np.arange(n_speeds))
+    msets.mode_sets_serial(A, B, DEFAULT_SUBSTEP, DEFAULT_LEVELS, _RAMPS, extra, mat, np.arange(n_speeds))
     assert np.array_equal(sets.mat[slots], mat)
 
 
