@@ -118,7 +118,9 @@ def solve_rows(LU, Xf, X, rows, is_row) -> int:
                 for j in range(Xf.shape[1]):
                     Xf[i, j] -= f * Xf[k, j]
     # back substitution by rows (each entry's terms subtracted in the same order as a dot
-    # product would, so the same bits; the rows are SIMD loops)
+    # product would, so the same bits; the rows are SIMD loops). A zero term is skipped: ``x - 0``
+    # is ``x`` for finite values but ``-0``, and no entry here is ``-0`` before its division (sums
+    # and differences of values that are not ``-0`` never give ``-0``; the Padé sums start from ``+0``)
     for k in range(n - 1, -1, -1):
         if not is_row[k]:
             continue
@@ -126,8 +128,9 @@ def solve_rows(LU, Xf, X, rows, is_row) -> int:
             X[k, j] = Xf[k, j]
         for i in range(k + 1, n):
             f = LU[k, i]
-            for j in range(X.shape[1]):
-                X[k, j] -= f * X[i, j]
+            if f != 0.0:
+                for j in range(X.shape[1]):
+                    X[k, j] -= f * X[i, j]
         piv = LU[k, k]
         for j in range(X.shape[1]):
             X[k, j] = X[k, j] / piv
@@ -263,14 +266,13 @@ def balance(M):
     col_nz = np.empty((n, n), np.int64)
     n_row = np.zeros(n, np.int64)
     n_col = np.zeros(n, np.int64)
-    for i in range(n):
+    for i in range(n):  # (one pass by rows: row i comes to each column's list in ascending order)
         for j in range(n):
             if j != i and Mb[i, j] != 0.0:
                 row_nz[i, n_row[i]] = j
                 n_row[i] += 1
-            if j != i and Mb[j, i] != 0.0:
-                col_nz[i, n_col[i]] = j
-                n_col[i] += 1
+                col_nz[j, n_col[j]] = i
+                n_col[j] += 1
     converged = False
     while not converged:
         converged = True

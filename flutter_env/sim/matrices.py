@@ -266,7 +266,7 @@ class MatrixSets:
         parallel = len(new) >= ms.PARALLEL_SPEEDS
         if self._poly is not None:  # the mode matrices evaluated inside the compiled call, per mode
             finite = np.ones(speeds.size, np.bool_)
-            self._speed_rows.prepare(float(speeds[0]))
+            self._speed_rows.prepare()
             fill = ms.mode_sets_poly if parallel else ms.mode_sets_poly_serial
             fill(*self._poly, speeds, self.substep, self.levels, _RAMPS, self._extra, self.mat, slots, finite,
                  *self._speed_rows.args)

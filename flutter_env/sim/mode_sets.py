@@ -70,6 +70,17 @@ def padded_size(w: int) -> int:
 
 
 @njit(cache=True)
+def level_width(w: int) -> int:
+    """Columns of the levels' ``[Φ|Γ0|Γ1]`` in work arrays: ``w`` rounded up to a multiple of 16.
+
+    Zero columns added to ``T`` stay zero in its squarings and change no other entry (each
+    column of a product is its own sums); at 32 columns the squarings' row loops have no
+    remainder and run ~10 % faster than at 28 (measured, ``matmul_rows`` of 19 rows).
+    """
+    return -(-w // 16) * 16
+
+
+@njit(cache=True)
 def _put_level(T, out, n: int, extra, acc) -> None:
     """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded.
 
@@ -136,6 +147,8 @@ def reference_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, d) -> i
     for i in range(n):
         for j in range(w):
             TL[K, i, j] = R[i, j] * (dm[i] / dm[j])  # (balanced_expm's D e^{D⁻¹MD} D⁻¹)
+        for j in range(w, TL.shape[2]):
+            TL[K, i, j] = 0.0
     d[:] = dm
     _levels(TL, every[:n], n, m, ramps, extra, out)
     return deg if status == 0 else -1
@@ -146,7 +159,7 @@ def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
     """``out[k]`` (k = 0..K): the level-``k`` maps over ``h/2^k`` of one mode (``discretise``'s layout)."""
     n, w = A.shape[0], padded_size(A.shape[0] + B.shape[1] + ramps.size)
     reference_mode_set(A, B, h, K, ramps, extra, out, np.empty((eb.PADE_WORK, w, w)),
-                       np.empty((K + 1, n, w)), np.empty(w))
+                       np.empty((K + 1, n, level_width(w))), np.empty(w))
 
 
 @njit(cache=True)
@@ -235,6 +248,10 @@ mode_sets_poly, mode_sets_poly_serial = parallel_and_serial(_mode_sets_poly)
 PARALLEL_SPEEDS = 8
 
 
+#: Speed [m/s] of :class:`SpeedRows`' reference runs.
+REFERENCE_SPEED = 800.0
+
+
 def speed_rows(CA: np.ndarray, CB: np.ndarray, c: int, q: int) -> np.ndarray | None:
     """The speed rows of mode ``(c, q)`` (state indices, ascending), None where every row is one.
 
@@ -260,8 +277,11 @@ class SpeedRows:
     """Reference runs and per-thread work arrays of the modes with fixed rows (module doc).
 
     ``args`` are :func:`mode_sets_poly`'s arguments after ``finite``. The references are made
-    at the first speed :meth:`prepare` is given (any speed serves: the fixed rows are the same
-    at all); a mode whose reference run cannot serve (:func:`reference_mode_set`) gets none.
+    once, at :data:`REFERENCE_SPEED` (any speed would serve where its balancing scales the
+    fixed rows as at the speeds asked for; this one, inside the paper's LCO range and the
+    training range, does for every speed from 0 to ~1275 m/s of the default model: above,
+    the balancing scales one input column by 2⁻¹ more and those speeds get whole sets); a mode
+    whose reference run cannot serve (:func:`reference_mode_set`) gets none.
     """
 
     def __init__(self, CA: np.ndarray, CB: np.ndarray, h: float, K: int, ramps: np.ndarray,
@@ -283,17 +303,19 @@ class SpeedRows:
         self.d_ref = np.ones((n_fast, self.w))
         self.deg = np.full(n_fast, -1, np.int64)
         self.W = np.empty((n_chunks, n_fast, eb.PADE_WORK, self.w, self.w))
-        self.TL = np.empty((n_chunks, n_fast, K + 1, n, self.w))
+        self.TL = np.empty((n_chunks, n_fast, K + 1, n, level_width(self.w)))
         self.prepared = False
 
-    def prepare(self, speed: float) -> None:
-        """Make the references at ``speed`` [m/s] (once) and copy them to every thread's work arrays."""
+    def prepare(self) -> None:
+        """Make the references (once) and copy them to every thread's work arrays."""
         if self.prepared:
             return
         CA, CB = self._poly
+        speed = REFERENCE_SPEED
         A, B = (np.ascontiguousarray(k[0] + speed * (k[1] + speed * k[2])) for k in (CA, CB))
         if not (np.isfinite(A).all() and np.isfinite(B).all()):
-            return  # (no references yet: the caller's call reports the speed)
+            self.prepared = True  # (no references: every set is computed whole)
+            return
         out = np.empty((self._K + 1, CA.shape[3] + kr.NXI, self.w))
         for f, (c, q) in enumerate(self.modes):
             self.deg[f] = reference_mode_set(A[c, q], B[c, q], self._h, self._K, self._ramps, self._extra,
