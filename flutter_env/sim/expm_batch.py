@@ -109,7 +109,7 @@ def solve_rows(LU, Xf, X, rows, is_row) -> int:
                 Xf[k, j], Xf[p, j] = Xf[p, j], Xf[k, j]
         piv = LU[k, k]
         for i in rows:
-            if i <= k:
+            if i <= k or LU[i, k] == 0.0:  # (no division for a zero: it gives f = 0, skipped)
                 continue
             f = LU[i, k] / piv
             if f != 0.0:

@@ -90,11 +90,12 @@ def _put_level(T, out, n: int, extra, acc) -> None:
     """
     w, ne = out.shape[0], extra.shape[0]
     acc[:, :] = 0.0
-    for i in range(n):
-        for r in range(ne):
+    for r in range(ne):
+        for i in range(n):
             e = extra[r, i]
-            for j in range(acc.shape[1]):
-                acc[r, j] += e * T[i, j]
+            if e != 0.0:  # (most of the two rows are zeros; a zero term adds nothing to a sum from +0)
+                for j in range(acc.shape[1]):
+                    acc[r, j] += e * T[i, j]
     for j in range(w):
         for i in range(n):
             out[j, i] = T[i, j]
