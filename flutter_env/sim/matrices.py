@@ -22,6 +22,7 @@ from flutter_env.model.screw_fork import fork_force_vectors
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim import expm_batch as eb
 from flutter_env.sim import mode_sets as ms
+from flutter_env.sim.memory import aligned_empty
 
 #: Default substep [s] (4 per 1 ms control step); chosen by the accuracy study in the tests.
 DEFAULT_SUBSTEP = 2.5e-4
@@ -218,7 +219,8 @@ class MatrixSets:
         self._poly = speed_polynomial(system)
         self._speed_rows = (None if self._poly is None else
                             ms.SpeedRows(*self._poly, self.substep, self.levels, _RAMPS, self._extra))
-        self.mat = np.empty((max(1, int(capacity)), 2, 3, self.levels + 1, self.n + kr.NXI, n_out(self.n)))
+        self.mat = aligned_empty((max(1, int(capacity)), 2, 3, self.levels + 1, self.n + kr.NXI,
+                                  n_out(self.n)))
         self.n_computed = 0
         self.seconds_computing = 0.0
 
@@ -252,7 +254,7 @@ class MatrixSets:
         del self._free[:m]
         need = m - len(take)
         if self._n_used + need > self.mat.shape[0]:
-            grown = np.empty((max(2 * self.mat.shape[0], self._n_used + need), *self.mat.shape[1:]))
+            grown = aligned_empty((max(2 * self.mat.shape[0], self._n_used + need), *self.mat.shape[1:]))
             grown[:self._n_used] = self.mat[:self._n_used]
             self.mat = grown
         take += range(self._n_used, self._n_used + need)
@@ -300,7 +302,7 @@ class MatrixSets:
         """
         keep_keys = sorted({float(v) for v in np.ravel(keep)} & set(self._slot))
         old = [self._slot[k] for k in keep_keys]
-        mat = np.empty((max(4, 2 * len(old)), *self.mat.shape[1:]))
+        mat = aligned_empty((max(4, 2 * len(old)), *self.mat.shape[1:]))
         mat[: len(old)] = self.mat[old]
         self.mat = mat
         self._slot = {k: i for i, k in enumerate(keep_keys)}

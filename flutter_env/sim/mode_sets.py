@@ -34,6 +34,7 @@ from numba import njit, prange
 from flutter_env.model.jit import parallel_and_serial
 from flutter_env.sim import _kernels as kr
 from flutter_env.sim import expm_batch as eb
+from flutter_env.sim.memory import aligned_empty
 
 
 @njit(cache=True)
@@ -70,17 +71,6 @@ def padded_size(w: int) -> int:
 
 
 @njit(cache=True)
-def level_width(w: int) -> int:
-    """Columns of the levels' ``[Φ|Γ0|Γ1]`` in work arrays: ``w`` rounded up to a multiple of 16.
-
-    Zero columns added to ``T`` stay zero in its squarings and change no other entry (each
-    column of a product is its own sums); at 32 columns the squarings' row loops have no
-    remainder and run ~10 % faster than at 28 (measured, ``matmul_rows`` of 19 rows).
-    """
-    return -(-w // 16) * 16
-
-
-@njit(cache=True)
 def _put_level(T, out, n: int, extra, acc) -> None:
     """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded.
 
@@ -108,7 +98,7 @@ def _put_level(T, out, n: int, extra, acc) -> None:
 @njit(cache=True)
 def _double_step(T, new, rows, n: int, m: int, ramps) -> None:
     """Rows ``rows`` of ``new`` = ``[Φ|Γ0|Γ1]`` of step ``2τ`` from ``T``, that of ``τ`` (module doc)."""
-    eb.matmul_rows(T, T, new, rows, n)  # (Φ = T[:, :n] is the left factor)
+    eb.matmul_rows_dense(T, T, new, rows, n)  # (Φ = T[:, :n] is the left factor)
     for i in rows:
         for j in range(n, n + m):
             new[i, j] += T[i, j]
@@ -148,8 +138,6 @@ def reference_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, d) -> i
     for i in range(n):
         for j in range(w):
             TL[K, i, j] = R[i, j] * (dm[i] / dm[j])  # (balanced_expm's D e^{D⁻¹MD} D⁻¹)
-        for j in range(w, TL.shape[2]):
-            TL[K, i, j] = 0.0
     d[:] = dm
     _levels(TL, every[:n], n, m, ramps, extra, out)
     return deg if status == 0 else -1
@@ -160,7 +148,7 @@ def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
     """``out[k]`` (k = 0..K): the level-``k`` maps over ``h/2^k`` of one mode (``discretise``'s layout)."""
     n, w = A.shape[0], padded_size(A.shape[0] + B.shape[1] + ramps.size)
     reference_mode_set(A, B, h, K, ramps, extra, out, np.empty((eb.PADE_WORK, w, w)),
-                       np.empty((K + 1, n, level_width(w))), np.empty(w))
+                       np.empty((K + 1, n, w)), np.empty(w))
 
 
 @njit(cache=True)
@@ -303,8 +291,8 @@ class SpeedRows:
             self.is_row[f, r] = True
         self.d_ref = np.ones((n_fast, self.w))
         self.deg = np.full(n_fast, -1, np.int64)
-        self.W = np.empty((n_chunks, n_fast, eb.PADE_WORK, self.w, self.w))
-        self.TL = np.empty((n_chunks, n_fast, K + 1, n, level_width(self.w)))
+        self.W = aligned_empty((n_chunks, n_fast, eb.PADE_WORK, self.w, self.w))
+        self.TL = aligned_empty((n_chunks, n_fast, K + 1, n, self.w))
         self.prepared = False
 
     def prepare(self) -> None:

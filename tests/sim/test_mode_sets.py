@@ -113,3 +113,16 @@ def test_subset_solve_refuses_a_pivot_swap_and_matches_the_whole_solve_otherwise
     LU3, Xf3, X3 = LU.copy(), Xf.copy(), X.copy()
     LU3[rows], Xf3[rows] = A3[rows], B[rows]
     assert eb.solve_rows(LU3, Xf3, X3, rows, is_row) == -1
+
+
+def test_matrix_sets_and_work_arrays_sit_on_cache_lines_after_growth_and_compaction():
+    from flutter_env.sim.memory import ALIGN, aligned_empty
+
+    a = aligned_empty((3, 5), np.int64)
+    assert a.shape == (3, 5) and a.dtype == np.int64 and a.flags.c_contiguous and a.ctypes.data % ALIGN == 0
+    sets = _sets()
+    sets.slots(np.linspace(700.0, 710.0, 9))  # grows the store from 4 slots
+    sets.compact([700.0, 705.0])
+    sr = sets._speed_rows
+    for arr in (sets.mat, sr.W, sr.TL):
+        assert arr.ctypes.data % ALIGN == 0
