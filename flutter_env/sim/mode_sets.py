@@ -63,9 +63,10 @@ def padded_size(w: int) -> int:
 
     A zero row and column added to the augmented matrix leave every other entry of its
     exponential (and of the squarings) bit for bit as they are: each product term they add
-    is an exact zero, skipped (``_matmul``) or subtracted from a ``+0``-preserving sum, and the
-    pivot search never picks a zero row. They make every row of a product a whole number of
-    4-wide SIMD vectors, which the compiled loops run ~20 % faster (measured on 27 → 28).
+    is an exact zero, skipped (:func:`~flutter_env.sim.expm_batch.matmul_rows`) or subtracted
+    from a ``+0``-preserving sum, and the pivot search never picks a zero row. They make every
+    row of a product a whole number of 4-wide SIMD vectors, which the compiled loops run ~20 %
+    faster (measured on 27 → 28).
     """
     return -(-w // 4) * 4
 
@@ -119,6 +120,17 @@ def _levels(TL, rows, n: int, m: int, ramps, extra, out) -> None:
 
 
 @njit(cache=True)
+def _finish(R, d, TL, rows, n: int, m: int, ramps, extra, out) -> None:
+    """Rows ``rows`` of the finest level ``TL[K] = D R D⁻¹`` (``R`` the balanced matrix's
+    exponential, as :func:`~flutter_env.sim.expm_batch.balanced_expm` scales it), then the levels."""
+    K = TL.shape[0] - 1
+    for i in rows:
+        for j in range(R.shape[1]):
+            TL[K, i, j] = R[i, j] * (d[i] / d[j])
+    _levels(TL, rows, n, m, ramps, extra, out)
+
+
+@njit(cache=True)
 def reference_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, d) -> int:
     """:func:`mode_set`, its intermediates kept: ``W`` (Padé work, ``(eb.PADE_WORK, w, w)``), ``TL``
     (the levels' ``[Φ|Γ0|Γ1]``, ``(K+1, n, w)``), ``d`` (the balancing's scale factors, ``(w,)``).
@@ -135,11 +147,8 @@ def reference_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, d) -> i
         R = W[8]
     else:
         status, R = 1, eb.expm(Mb)
-    for i in range(n):
-        for j in range(w):
-            TL[K, i, j] = R[i, j] * (dm[i] / dm[j])  # (balanced_expm's D e^{D⁻¹MD} D⁻¹)
     d[:] = dm
-    _levels(TL, every[:n], n, m, ramps, extra, out)
+    _finish(R, dm, TL, every[:n], n, m, ramps, extra, out)
     return deg if status == 0 else -1
 
 
@@ -168,11 +177,7 @@ def speed_rows_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, rows, 
             return False
     if eb.pade_degree(eb.one_norm(Mb)) != deg or eb.pade_rows(Mb, eb.PADE[deg], rows, is_row, W) != 0:
         return False
-    R = W[8]
-    for i in rows:
-        for j in range(w):
-            TL[K, i, j] = R[i, j] * (d[i] / d[j])
-    _levels(TL, rows, n, m, ramps, extra, out)
+    _finish(W[8], d, TL, rows, n, m, ramps, extra, out)
     return True
 
 

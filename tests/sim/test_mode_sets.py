@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -10,13 +12,12 @@ from flutter_env.model.parameters import default_params
 from flutter_env.sim import expm_batch as eb
 from flutter_env.sim import mode_sets as msets
 from flutter_env.sim.matrices import _RAMPS, DEFAULT_LEVELS, DEFAULT_SUBSTEP, MatrixSets, n_out
+from flutter_env.sim.memory import ALIGN, aligned_empty
 
 
 def _sets(**friction) -> MatrixSets:
     p = default_params()
     if friction:
-        from dataclasses import replace
-
         p = replace(p, friction=replace(p.friction, **friction))
     return MatrixSets(FinActuatorSystem(p))
 
@@ -116,8 +117,6 @@ def test_subset_solve_refuses_a_pivot_swap_and_matches_the_whole_solve_otherwise
 
 
 def test_matrix_sets_and_work_arrays_sit_on_cache_lines_after_growth_and_compaction():
-    from flutter_env.sim.memory import ALIGN, aligned_empty
-
     a = aligned_empty((3, 5), np.int64)
     assert a.shape == (3, 5) and a.dtype == np.int64 and a.flags.c_contiguous and a.ctypes.data % ALIGN == 0
     sets = _sets()
