@@ -19,7 +19,9 @@ right before its env block so that both see the same machine load):
   episode, episodes of ``env_new_speed_episode_steps`` steps, the task's own (1 s), in
   timed blocks of one episode and its reset step (so each sub-env starts one new
   episode, at a speed never seen before, in every block); ``env_new_speed_kernel_steps_per_s``
-  [1/s]: the kernel alone at ``n_envs`` distinct speeds (no resets);
+  [1/s]: the kernel alone at ``n_envs`` distinct speeds on the same episodes (each of its
+  timed blocks restarts the trajectories from their release states, untimed, as each env
+  block starts new episodes; no new speeds: those of the env's first reset);
   ``env_new_speed_kernel_ratio`` [-]: env / that kernel, goal >= 0.8;
   ``env_new_speed_ms`` [ms]: the cost of one new speed, amortised over a reset of all
   ``n_envs`` sub-envs at fresh speeds as an episode start makes it (``reset()`` with no
@@ -72,14 +74,19 @@ def _kernel_like(venv):
     return bs
 
 
-def _paired(venv, n_steps: int, repeats: int, kernel=None) -> tuple[float, float, float]:
-    """(env rate, kernel rate, median kernel/env time ratio) from interleaved timed blocks."""
+def _paired(venv, n_steps: int, repeats: int, kernel=None, restart=None) -> tuple[float, float, float]:
+    """(env rate, kernel rate, median kernel/env time ratio) from interleaved timed blocks.
+
+    ``restart`` (if given) is called before each kernel block, untimed (the kernel's episodes).
+    """
     n = venv.num_envs
     acts = np.zeros((n, 1), np.float32)
     bs = kernel if kernel is not None else _kernel_like(venv)
     zero = np.zeros(n)
     t_env, t_ker = [], []
     for _ in range(repeats + 1):  # the first pair warms caches and is dropped
+        if restart is not None:
+            restart()
         t = time.perf_counter()
         for _ in range(n_steps):
             bs.step(zero, zero)
@@ -130,7 +137,11 @@ def run_env_bench(quick: bool = False) -> dict:
     episode_steps = venv.unwrapped.cfg.n_steps
     venv.reset(seed=1)
     kernel = _kernel_like(venv)
-    rate, k_rate, ratio = _paired(venv, episode_steps + 1, repeats, kernel)  # + the NEXT_STEP reset step
+    # (a step's cost depends on the episode's time: the release transient, with its freeplay
+    # impacts, costs more per step than the limit cycle later on; so the kernel runs episodes too)
+    release = np.radians([s["delta0_deg"] for s in venv.unwrapped.scenarios])
+    rate, k_rate, ratio = _paired(venv, episode_steps + 1, repeats, kernel,  # + the NEXT_STEP reset step
+                                  restart=lambda: kernel.reset(delta0=release))
     reset_ms, seeded_ms = [], []
     for r in range(repeats):  # all n_envs sub-envs at speeds never seen, each time
         for seed, times in ((None, reset_ms), (10_000 * (r + 1), seeded_ms)):

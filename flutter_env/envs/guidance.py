@@ -10,6 +10,7 @@ The profile is sampled once per control step for the whole episode at reset.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -17,11 +18,21 @@ import numpy as np
 PROFILES = ("hold", "steps", "sines")
 
 
+@functools.lru_cache(maxsize=8)
+def _hold(n_steps: int) -> np.ndarray:
+    zeros = np.zeros(n_steps)
+    zeros.flags.writeable = False
+    return zeros
+
+
 def command_profile(kind: str, n_steps: int, dt: float, amplitude: float,
                     rng: np.random.Generator) -> np.ndarray:
-    """δ_cmd [rad] at each of ``n_steps`` control steps of length ``dt`` [s]."""
+    """δ_cmd [rad] at each of ``n_steps`` control steps of length ``dt`` [s].
+
+    ``hold`` gives one shared read-only array of zeros (a reset per episode need not make one).
+    """
     if kind == "hold" or amplitude == 0.0:
-        return np.zeros(n_steps)
+        return _hold(int(n_steps))
     t = np.arange(n_steps) * dt
     if kind == "steps":
         cmd = np.zeros(n_steps)

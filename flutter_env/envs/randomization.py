@@ -54,10 +54,14 @@ class Distribution:
         return min(self.values), max(self.values)
 
     def sample(self, rng: np.random.Generator):
+        # ``rng.uniform(lo, hi)`` is ``lo + (hi - lo)·u`` with ``u = rng.random()`` (NumPy's
+        # ``random_uniform``): the same value and the same bits consumed, at a third of the
+        # call's cost (asserted in tests/envs/test_randomization.py)
         if self.kind == "uniform":
-            return float(rng.uniform(self.low, self.high))
+            return self.low + (self.high - self.low) * rng.random()
         if self.kind == "loguniform":
-            return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
+            lo, hi = math.log(self.low), math.log(self.high)
+            return math.exp(lo + (hi - lo) * rng.random())
         if self.kind == "choice":
             return self.values[int(rng.integers(len(self.values)))]
         return self.values[0]
@@ -133,6 +137,6 @@ def check_draws(spec: dict[str, Distribution], design, base_friction: LuGreParam
                                  f"{delta_limit_deg:g}) deg, the divergence limit (got [{lo:g}, {hi:g}])")
 
 
-def sample(spec: dict[str, Distribution], rng: np.random.Generator) -> dict:
-    """One draw of every randomised parameter, in a fixed (sorted) order for reproducibility."""
-    return {name: spec[name].sample(rng) for name in sorted(spec)}
+def draw_order(spec: dict[str, Distribution]) -> list[Distribution]:
+    """The distributions of ``spec`` in the order each reset draws them: sorted by name (reproducible)."""
+    return [spec[name] for name in sorted(spec)]

@@ -14,7 +14,7 @@ import numpy as np
 from flutter_env.envs.config import FinFlutterConfig
 from flutter_env.envs.designs import friction_design
 from flutter_env.envs.guidance import command_profile
-from flutter_env.envs.randomization import NAMES, check_value, parse_spec, sample
+from flutter_env.envs.randomization import NAMES, check_value, draw_order, parse_spec
 from flutter_env.errors import ParameterError
 from flutter_env.model.friction import LUGRE_NAMES, TABLE4_RANGES, LuGreParams
 
@@ -35,10 +35,19 @@ class Scenario:
     command: np.ndarray  # δ_cmd per control step [rad]
 
     def to_info(self) -> dict:
-        return {"speed_m_s": self.speed, "delta0_deg": math.degrees(self.delta0),
-                "freeplay_deg": math.degrees(self.freeplay), "guidance": self.guidance,
-                "friction_enabled": bool(self.friction["enabled"]),
-                **{k: self.friction[k] for k in LUGRE_NAMES}}
+        """The reset info's ``scenario``: speed [m/s], δ0 and e [deg], guidance, the friction sheet."""
+        return {k: v[0] for k, v in info_columns([self]).items()}
+
+
+def info_columns(scenarios: list[Scenario]) -> dict[str, list]:
+    """:meth:`Scenario.to_info` of each scenario, by key (the batched env's reset info)."""
+    fr = [s.friction for s in scenarios]
+    return {"speed_m_s": [s.speed for s in scenarios],
+            "delta0_deg": [math.degrees(s.delta0) for s in scenarios],
+            "freeplay_deg": [math.degrees(s.freeplay) for s in scenarios],
+            "guidance": [s.guidance for s in scenarios],
+            "friction_enabled": [bool(f["enabled"]) for f in fr],
+            **{k: [f[k] for f in fr] for k in LUGRE_NAMES}}
 
 
 def check_options(options) -> dict:
@@ -82,6 +91,7 @@ class ScenarioDrawer:
     def __init__(self, cfg: FinFlutterConfig, base_friction: LuGreParams):
         self.cfg, self.base = cfg, base_friction
         self.spec = parse_spec(cfg.randomize)
+        self._draws = [(d.name, d, d.name in LUGRE_NAMES) for d in draw_order(self.spec)]
         self._plain_friction: dict | None = None  # the config's design, no factors (filled on first use)
 
     def _friction(self, design, factors: dict) -> dict:
@@ -104,18 +114,19 @@ class ScenarioDrawer:
     def draw(self, rng: np.random.Generator, options: dict | None = None, checked: bool = False) -> Scenario:
         """One scenario from ``rng`` (see :func:`draw_scenario`)."""
         cfg = self.cfg
-        drawn = sample(self.spec, rng)
-        opts = dict(options or {}) if checked else check_options(options)
         vals = {"speed": cfg.speed, "delta0_deg": cfg.delta0_deg, "freeplay_deg": cfg.freeplay_deg,
                 "sensor_noise_deg": cfg.sensor_noise_deg, "guidance": cfg.guidance}
         factors = {}
-        for k, v in drawn.items():
-            (factors if k in LUGRE_NAMES else vals)[k] = v
-        design = opts.pop("friction", cfg.friction)
-        for k in LUGRE_NAMES:
-            if k in opts:
-                factors[k] = float(opts.pop(k))
-        vals.update(opts)
+        for name, dist, lugre in self._draws:
+            (factors if lugre else vals)[name] = dist.sample(rng)
+        opts = dict(options or {}) if checked else check_options(options)
+        design = cfg.friction
+        if opts:
+            design = opts.pop("friction", design)
+            for k in LUGRE_NAMES:
+                if k in opts:
+                    factors[k] = float(opts.pop(k))
+            vals.update(opts)
         fdict = self._friction(design, factors)
         if vals["guidance"] not in ("hold", "steps", "sines"):
             raise ParameterError(f"guidance must be hold, steps or sines (got {vals['guidance']!r})")

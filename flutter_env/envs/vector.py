@@ -66,7 +66,7 @@ from flutter_env.envs.fin_flutter import (
     termination_reason,
 )
 from flutter_env.envs.noise import NormalStreams
-from flutter_env.envs.scenario import ScenarioDrawer, check_options, drawer_for
+from flutter_env.envs.scenario import ScenarioDrawer, check_options, drawer_for, info_columns
 from flutter_env.errors import ParameterError
 from flutter_env.model.friction import LUGRE_NAMES
 
@@ -226,8 +226,8 @@ class FinFlutterVectorEnv(VectorEnv):
 
     def _reset_info(self, idx: np.ndarray) -> dict:
         """The vector reset info of sub-envs ``idx`` (``scenario``, as the single env's reset info)."""
-        return vector_info.from_dicts([{"scenario": self._scenarios[i].to_info()} for i in idx],
-                                      self.num_envs, idx)
+        return vector_info.from_columns({"scenario": info_columns([self._scenarios[i] for i in idx])},
+                                        self.num_envs, idx)
 
     def _obs(self, X: np.ndarray) -> np.ndarray:
         """The observations of every sub-env from its frames and its state ``X`` (as it is)."""

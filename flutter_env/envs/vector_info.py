@@ -75,15 +75,12 @@ def column(values: list, n: int, idx: np.ndarray, like) -> np.ndarray:
     return arr
 
 
-def from_dicts(dicts: list[dict], n: int, idx: np.ndarray) -> dict:
-    """The vector info of the per-env dicts ``dicts`` (same keys) of sub-envs ``idx``."""
+def from_columns(columns: dict, n: int, idx: np.ndarray) -> dict:
+    """The vector info of sub-envs ``idx`` from their values by key (lists in ``idx``'s order; nested dicts)."""
     if not len(idx):
         return {}
-    first = dicts[0]
-    vals: dict = {}
-    for key, v in first.items():
-        col = [d[key] for d in dicts]
-        vals[key] = (from_dicts(col, n, idx) if isinstance(v, dict) else column(col, n, idx, v))
+    vals = {key: (from_columns(v, n, idx) if isinstance(v, dict) else column(v, n, idx, v[0]))
+            for key, v in columns.items()}
     mask = np.zeros(n, bool)
     mask[idx] = True
     return _masks_only(vals, mask)
