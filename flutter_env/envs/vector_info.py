@@ -76,7 +76,7 @@ def column(values: list, n: int, idx: np.ndarray, like) -> np.ndarray:
 
 
 def from_columns(columns: dict, n: int, idx: np.ndarray) -> dict:
-    """The vector info of sub-envs ``idx`` from their values by key (lists in ``idx``'s order; nested dicts)."""
+    """The vector info of sub-envs ``idx`` from their values by key (lists in ``idx``'s order; dicts nest)."""
     if not len(idx):
         return {}
     vals = {key: (from_columns(v, n, idx) if isinstance(v, dict) else column(v, n, idx, v[0]))

@@ -103,6 +103,21 @@ def matmul_rows_dense(A, B, C, rows, m: int) -> None:
 
 
 @njit(cache=True)
+def leading_rows(B) -> int:
+    """``1 +`` the last row of ``B`` with a non-zero (0 for a zero matrix): the rows a product ``A B`` reads.
+
+    The terms ``A[i, k] B[k, j]`` of the zero rows ``k`` below are zeros, which
+    :func:`matmul_rows` may skip (the same bits): the inputs' rows of the augmented
+    matrix's powers are zeros, a third of each Padé product.
+    """
+    for k in range(B.shape[0] - 1, -1, -1):
+        for j in range(B.shape[1]):
+            if B[k, j] != 0.0:
+                return k + 1
+    return 0
+
+
+@njit(cache=True)
 def _matmul(A, B):
     C = np.empty((A.shape[0], B.shape[1]))
     matmul_rows(A, B, C, np.arange(A.shape[0]), A.shape[1])
@@ -209,16 +224,17 @@ def pade_rows(A, b, rows, is_row, W) -> int:
         m += 2
     n = A.shape[0]
     A2, U0, V, U, LU, Xf = W[0], W[3], W[4], W[5], W[6], W[7]
-    matmul_rows(A, A, A2, rows, n)
+    matmul_rows(A, A, A2, rows, leading_rows(A))
     for i in rows:
         for j in range(n):
             e = 1.0 if i == j else 0.0
             U0[i, j] = b[1] * e + b[3] * A2[i, j]
             V[i, j] = b[0] * e + b[2] * A2[i, j]
     P = A2
+    n2 = leading_rows(A2)  # (the whole of A2: rows not in ``rows`` are given)
     for j in range(2, (m + 1) // 2):
         Pn = W[1 + j % 2]  # (A⁴ in W[1], A⁶ in W[2], A⁸ in W[1]: never the power it is made from)
-        matmul_rows(P, A2, Pn, rows, n)
+        matmul_rows(P, A2, Pn, rows, n2)
         for i in rows:
             for c in range(n):
                 U0[i, c] += b[2 * j + 1] * Pn[i, c]
@@ -279,31 +295,34 @@ def expm(A):
 
 
 @njit(cache=True)
-def balance(M):
-    """``(D⁻¹MD, d)``, ``D = diag(d)`` powers of two: off-diagonal row and column 1-norms of similar size.
+def balance_pattern(M):
+    """``(row_nz, n_row, col_nz, n_col)``: the off-diagonal non-zeros of ``M``, which the balancing visits.
 
-    The scaling loop of EISPACK ``balanc`` / LAPACK ``dgebal`` without permutations (radix 2,
-    a row/column pair rescaled while that shrinks their norm sum by 5 % or more). The sums
-    and rescalings run over the off-diagonal entries that are not exact zeros, listed once (a
-    power-of-two scaling keeps a zero zero): the dense loop's bits, as a zero adds nothing to
-    a sum and scales to itself; the augmented matrices are ~90 % zeros.
+    ``row_nz[i, :n_row[i]]`` lists the columns of row ``i``'s non-zeros and ``col_nz[j, :n_col[j]]``
+    the rows of column ``j``'s, in ascending order (as the dense loop adds them). A pattern of
+    a matrix with more non-zeros serves as well (a listed zero adds nothing to a sum and scales
+    to itself): :mod:`flutter_env.sim.mode_sets` takes one pattern per mode for every speed.
     """
     n = M.shape[0]
-    Mb = M.copy()
-    d = np.ones(n)
-    # the off-diagonal non-zeros of each row (their columns) and of each column (their rows),
-    # in ascending order, as the dense loop adds them
     row_nz = np.empty((n, n), np.int64)
     col_nz = np.empty((n, n), np.int64)
     n_row = np.zeros(n, np.int64)
     n_col = np.zeros(n, np.int64)
     for i in range(n):  # (one pass by rows: row i comes to each column's list in ascending order)
         for j in range(n):
-            if j != i and Mb[i, j] != 0.0:
+            if j != i and M[i, j] != 0.0:
                 row_nz[i, n_row[i]] = j
                 n_row[i] += 1
                 col_nz[j, n_col[j]] = i
                 n_col[j] += 1
+    return row_nz, n_row, col_nz, n_col
+
+
+@njit(cache=True)
+def balance_in_place(Mb, d, row_nz, n_row, col_nz, n_col) -> None:
+    """``Mb ← D⁻¹ Mb D``, ``d`` the powers of two of ``D`` (:func:`balance`, :func:`balance_pattern`)."""
+    n = Mb.shape[0]
+    d[:] = 1.0
     converged = False
     while not converged:
         converged = True
@@ -332,6 +351,22 @@ def balance(M):
                     Mb[i, row_nz[i, q]] /= f
                 for q in range(n_col[i]):
                     Mb[col_nz[i, q], i] *= f
+
+
+@njit(cache=True)
+def balance(M):
+    """``(D⁻¹MD, d)``, ``D = diag(d)`` powers of two: off-diagonal row and column 1-norms of similar size.
+
+    The scaling loop of EISPACK ``balanc`` / LAPACK ``dgebal`` without permutations (radix 2,
+    a row/column pair rescaled while that shrinks their norm sum by 5 % or more). The sums
+    and rescalings run over the off-diagonal entries that are not exact zeros, listed once
+    (:func:`balance_pattern`; a power-of-two scaling keeps a zero zero): the dense loop's bits,
+    as a zero adds nothing to a sum and scales to itself; the augmented matrices are ~90 % zeros.
+    """
+    Mb = M.copy()
+    d = np.ones(M.shape[0])
+    row_nz, n_row, col_nz, n_col = balance_pattern(M)
+    balance_in_place(Mb, d, row_nz, n_row, col_nz, n_col)
     return Mb, d
 
 

@@ -58,6 +58,31 @@ def augmented(A, B, tau: float, ramps, size: int = 0):
 
 
 @njit(cache=True)
+def augmented_poly(CA, CB, c: int, q: int, V: float, tau: float, ramps, M) -> bool:
+    """:func:`augmented` of mode ``(c, q)`` at speed ``V`` into ``M``, ``A``/``B`` from the speed polynomial.
+
+    ``A = CA[0] + V (CA[1] + V CA[2])`` (``B`` from ``CB`` alike; the coefficients of
+    :func:`flutter_env.sim.matrices.speed_polynomial`), entry by entry in that order, as the
+    NumPy form did, then times ``τ``. False where an entry of ``A`` or ``B`` is not finite.
+    """
+    n, m = CA.shape[3], CB.shape[4]
+    M[:, :] = 0.0
+    ok = True
+    for i in range(n):
+        for j in range(n):
+            a = CA[0, c, q, i, j] + V * (CA[1, c, q, i, j] + V * CA[2, c, q, i, j])
+            ok = ok and math.isfinite(a)
+            M[i, j] = a * tau
+        for j in range(m):
+            b = CB[0, c, q, i, j] + V * (CB[1, c, q, i, j] + V * CB[2, c, q, i, j])
+            ok = ok and math.isfinite(b)
+            M[i, n + j] = b * tau
+    for j in range(ramps.size):
+        M[n + ramps[j], n + m + j] = 1.0
+    return ok
+
+
+@njit(cache=True)
 def padded_size(w: int) -> int:
     """``w`` rounded up to a multiple of 4.
 
@@ -131,6 +156,23 @@ def _finish(R, d, TL, rows, n: int, m: int, ramps, extra, out) -> None:
 
 
 @njit(cache=True)
+def _balanced_set(M, d, row_nz, n_row, col_nz, n_col, K: int, n: int, m: int, ramps, extra, out, W,
+                  TL) -> int:
+    """:func:`reference_mode_set` from the augmented matrix ``M`` (balanced in place, its pattern given)."""
+    w = M.shape[0]
+    eb.balance_in_place(M, d, row_nz, n_row, col_nz, n_col)
+    deg = eb.pade_degree(eb.one_norm(M))
+    every = np.arange(w)
+    if deg < 4:
+        status = eb.pade_rows(M, eb.PADE[deg], every, np.ones(w, np.bool_), W)
+        R = W[8]
+    else:
+        status, R = 1, eb.expm(M)
+    _finish(R, d, TL, every[:n], n, m, ramps, extra, out)
+    return deg if status == 0 else -1
+
+
+@njit(cache=True)
 def reference_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, d) -> int:
     """:func:`mode_set`, its intermediates kept: ``W`` (Padé work, ``(eb.PADE_WORK, w, w)``), ``TL``
     (the levels' ``[Φ|Γ0|Γ1]``, ``(K+1, n, w)``), ``d`` (the balancing's scale factors, ``(w,)``).
@@ -138,18 +180,10 @@ def reference_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, d) -> i
     Returns the Padé degree's row of :data:`~flutter_env.sim.expm_batch.PADE` when the run can
     serve as :func:`speed_rows_mode_set`'s reference, -1 when not (degree 13, or rows swapped).
     """
-    n, m, w = A.shape[0], B.shape[1], W.shape[1]
-    Mb, dm = eb.balance(augmented(A, B, h / 2.0 ** K, ramps, w))
-    deg = eb.pade_degree(eb.one_norm(Mb))
-    every = np.arange(w)
-    if deg < 4:
-        status = eb.pade_rows(Mb, eb.PADE[deg], every, np.ones(w, np.bool_), W)
-        R = W[8]
-    else:
-        status, R = 1, eb.expm(Mb)
-    d[:] = dm
-    _finish(R, dm, TL, every[:n], n, m, ramps, extra, out)
-    return deg if status == 0 else -1
+    M = augmented(A, B, h / 2.0 ** K, ramps, W.shape[1])
+    row_nz, n_row, col_nz, n_col = eb.balance_pattern(M)
+    return _balanced_set(M, d, row_nz, n_row, col_nz, n_col, K, A.shape[0], B.shape[1], ramps, extra, out, W,
+                         TL)
 
 
 @njit(cache=True)
@@ -158,6 +192,20 @@ def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
     n, w = A.shape[0], padded_size(A.shape[0] + B.shape[1] + ramps.size)
     reference_mode_set(A, B, h, K, ramps, extra, out, np.empty((eb.PADE_WORK, w, w)),
                        np.empty((K + 1, n, w)), np.empty(w))
+
+
+@njit(cache=True)
+def _speed_rows_set(M, d, row_nz, n_row, col_nz, n_col, K: int, n: int, m: int, ramps, extra, out, W, TL,
+                    rows, is_row, d_ref, deg: int) -> bool:
+    """:func:`speed_rows_mode_set` from the augmented matrix ``M`` (balanced in place, its pattern given)."""
+    eb.balance_in_place(M, d, row_nz, n_row, col_nz, n_col)
+    for i in range(M.shape[0]):
+        if not is_row[i] and d[i] != d_ref[i]:
+            return False
+    if eb.pade_degree(eb.one_norm(M)) != deg or eb.pade_rows(M, eb.PADE[deg], rows, is_row, W) != 0:
+        return False
+    _finish(W[8], d, TL, rows, n, m, ramps, extra, out)
+    return True
 
 
 @njit(cache=True)
@@ -170,15 +218,10 @@ def speed_rows_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, rows, 
     are written. False (``out`` unwritten) where this speed's balancing or Padé degree differ
     from the reference's, or pivoting would swap rows: the caller then computes the whole set.
     """
-    n, m, w = A.shape[0], B.shape[1], W.shape[1]
-    Mb, d = eb.balance(augmented(A, B, h / 2.0 ** K, ramps, w))
-    for i in range(w):
-        if not is_row[i] and d[i] != d_ref[i]:
-            return False
-    if eb.pade_degree(eb.one_norm(Mb)) != deg or eb.pade_rows(Mb, eb.PADE[deg], rows, is_row, W) != 0:
-        return False
-    _finish(W[8], d, TL, rows, n, m, ramps, extra, out)
-    return True
+    M = augmented(A, B, h / 2.0 ** K, ramps, W.shape[1])
+    row_nz, n_row, col_nz, n_col = eb.balance_pattern(M)
+    return _speed_rows_set(M, np.empty(M.shape[0]), row_nz, n_row, col_nz, n_col, K, A.shape[0], B.shape[1],
+                           ramps, extra, out, W, TL, rows, is_row, d_ref, deg)
 
 
 def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
@@ -192,45 +235,42 @@ def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
 
 
 def _mode_sets_poly(CA, CB, speeds, h: float, K: int, ramps, extra, mat, slots, finite,
-                    fast, rows, n_rows, is_row, d_ref, deg, W, TL) -> None:
-    """:func:`_mode_sets` with the mode matrices of each speed ``V`` evaluated here, per mode.
+                    fast, rows, n_rows, is_row, d_ref, deg, W, TL, row_nz, n_row, col_nz, n_col, WW, TW, MW,
+                    DW) -> None:
+    """:func:`_mode_sets` with the mode matrices of each speed made here (:func:`augmented_poly`).
 
-    ``A = CA[0] + V (CA[1] + V CA[2])`` (``B`` from ``CB`` alike; the coefficients of
-    :func:`flutter_env.sim.matrices.speed_polynomial`), entry by entry in that order, as the
-    NumPy form did. ``finite[s]`` is cleared where a speed's matrices have a non-finite entry
-    (its sets are then not computed). The tasks (speed, mode) run in ``W.shape[0]`` chunks,
-    chunk ``t`` with the work arrays ``W[t]``, ``TL[t]``; mode ``(c, q)`` with ``fast[c, q] =
-    f >= 0`` has speed rows ``rows[f, :n_rows[f]]`` (:class:`SpeedRows`).
+    ``finite[s]`` is cleared where a speed's matrices have a non-finite entry (its sets are
+    then not computed). The tasks (speed, mode) run in ``W.shape[0]`` chunks, chunk ``t``
+    with the work arrays ``W[t]``, ``TL[t]`` (speed rows), ``WW[t]``, ``TW[t]`` (whole sets),
+    ``MW[t]``, ``DW[t]`` (the augmented matrix and its scale factors); mode ``(c, q)`` has the
+    balancing pattern ``row_nz[c, q]``… (of every speed: :class:`SpeedRows`) and, with
+    ``fast[c, q] = f >= 0``, speed rows ``rows[f, :n_rows[f]]``.
     """
     n_modes = CA.shape[1] * CA.shape[2]
     n, m = CA.shape[3], CB.shape[4]
     n_tasks = speeds.size * n_modes
     n_chunks = W.shape[0]
+    tau = h / 2.0 ** K
     for t in prange(n_chunks):
         lo, hi = kr.chunk(n_tasks, n_chunks, t)
-        A = np.empty((n, n))
-        B = np.empty((n, m))
+        M, d = MW[t], DW[t]
         for task in range(lo, hi):
             s = task // n_modes
             c = (task % n_modes) // CA.shape[2]
             q = task % CA.shape[2]
-            V = speeds[s]
-            ok = True
-            for i in range(n):
-                for j in range(n):
-                    A[i, j] = CA[0, c, q, i, j] + V * (CA[1, c, q, i, j] + V * CA[2, c, q, i, j])
-                    ok = ok and math.isfinite(A[i, j])
-                for j in range(m):
-                    B[i, j] = CB[0, c, q, i, j] + V * (CB[1, c, q, i, j] + V * CB[2, c, q, i, j])
-                    ok = ok and math.isfinite(B[i, j])
-            if not ok:
+            if not augmented_poly(CA, CB, c, q, speeds[s], tau, ramps, M):
                 finite[s] = False
                 continue
             out = mat[slots[s], c, q]
             f = fast[c, q]
-            if f < 0 or not speed_rows_mode_set(A, B, h, K, ramps, extra, out, W[t, f], TL[t, f],
-                                                rows[f, :n_rows[f]], is_row[f], d_ref[f], deg[f]):
-                mode_set(A, B, h, K, ramps, extra, out)
+            if f >= 0:
+                if _speed_rows_set(M, d, row_nz[c, q], n_row[c, q], col_nz[c, q], n_col[c, q], K, n, m, ramps,
+                                   extra, out, W[t, f], TL[t, f], rows[f, :n_rows[f]], is_row[f], d_ref[f],
+                                   deg[f]):
+                    continue
+                augmented_poly(CA, CB, c, q, speeds[s], tau, ramps, M)  # (balanced in place: again)
+            _balanced_set(M, d, row_nz[c, q], n_row[c, q], col_nz[c, q], n_col[c, q], K, n, m, ramps, extra,
+                          out, WW[t], TW[t])
 
 
 #: :func:`_mode_sets` over every core, and on one thread (a few speeds: no thread wake-up, which
@@ -268,9 +308,13 @@ def speed_rows(CA: np.ndarray, CB: np.ndarray, c: int, q: int) -> np.ndarray | N
 
 
 class SpeedRows:
-    """Reference runs and per-thread work arrays of the modes with fixed rows (module doc).
+    """Reference runs and per-thread work arrays of the modes with fixed rows (module doc), and the
+    work arrays and balancing patterns of every mode's whole sets.
 
-    ``args`` are :func:`mode_sets_poly`'s arguments after ``finite``. The references are made
+    ``args`` are :func:`mode_sets_poly`'s arguments after ``finite``. A mode's balancing
+    pattern (:func:`~flutter_env.sim.expm_batch.balance_pattern`) is that of its augmented
+    matrix with an entry wherever a coefficient of the speed polynomial has one: it holds
+    every non-zero of every speed (an entry that vanishes at one speed adds nothing). The references are made
     once, at :data:`REFERENCE_SPEED` (any speed would serve where its balancing scales the
     fixed rows as at the speeds asked for; this one, inside the paper's LCO range and the
     training range, does for every speed from 0 to ~1275 m/s of the default model: above,
@@ -298,6 +342,19 @@ class SpeedRows:
         self.deg = np.full(n_fast, -1, np.int64)
         self.W = aligned_empty((n_chunks, n_fast, eb.PADE_WORK, self.w, self.w))
         self.TL = aligned_empty((n_chunks, n_fast, K + 1, n, self.w))
+        shape = CA.shape[1:3]
+        self.patterns = (np.zeros((*shape, self.w, self.w), np.int64), np.zeros((*shape, self.w), np.int64),
+                         np.zeros((*shape, self.w, self.w), np.int64), np.zeros((*shape, self.w), np.int64))
+        reach_A, reach_B = np.abs(CA).sum(axis=0), np.abs(CB).sum(axis=0)
+        for c in range(shape[0]):
+            for q in range(shape[1]):
+                M = augmented(np.ascontiguousarray(reach_A[c, q]), np.ascontiguousarray(reach_B[c, q]), 1.0,
+                              ramps, self.w)
+                for arr, part in zip(self.patterns, eb.balance_pattern(M), strict=True):
+                    arr[c, q] = part
+        self.work = (aligned_empty((n_chunks, eb.PADE_WORK, self.w, self.w)),
+                     aligned_empty((n_chunks, K + 1, n, self.w)), aligned_empty((n_chunks, self.w, self.w)),
+                     np.empty((n_chunks, self.w)))
         self.prepared = False
 
     def prepare(self) -> None:
@@ -321,4 +378,5 @@ class SpeedRows:
 
     @property
     def args(self) -> tuple:
-        return self.fast, self.rows, self.n_rows, self.is_row, self.d_ref, self.deg, self.W, self.TL
+        return (self.fast, self.rows, self.n_rows, self.is_row, self.d_ref, self.deg, self.W, self.TL,
+                *self.patterns, *self.work)
