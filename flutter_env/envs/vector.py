@@ -119,6 +119,8 @@ class FinFlutterVectorEnv(VectorEnv):
         self._scenarios = [None] * N
         self._history: list[list[np.ndarray]] = [[] for _ in range(min(N, RENDER_ENVS))]
         self._rows = np.arange(N)
+        self._every = np.ones(N, bool)  # the ``_key`` mask of a step's info when every sub-env reports
+        self._every.flags.writeable = False  # (shared by the steps' infos: nobody may change it)
         self._noisy = False
 
     @property
@@ -311,6 +313,7 @@ class FinFlutterVectorEnv(VectorEnv):
         acts = action_batch(actions, N)
         act = acts[:, 0]
         if not np.abs(act).max() <= 1.0:  # (false for NaN too) some actions need a look
+            act = act.copy()  # (float64 actions come as the caller's own array: never changed)
             bad = ~np.isfinite(act) | (act < -1.0) | (act > 1.0)
             for i in np.flatnonzero(bad):
                 act[i], clipped = action_value(float(act[i]), cfg.clip_actions)
@@ -336,7 +339,7 @@ class FinFlutterVectorEnv(VectorEnv):
                 "voltage_aug_v": vals[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
                 "t": vals[step_pass.V_T], "substep_s": vals[step_pass.V_SUBSTEP]}
         reasons = None  # (set below exactly when some sub-env ended: _StepValues.ended)
-        if flags[step_pass.F_TERMINATED:].any():  # (one call for both rows)
+        if np.count_nonzero(flags[step_pass.F_TERMINATED:]):  # (one call for both rows)
             done = terminated | truncated
             reasons = np.full(N, None, dtype=object)
             t_div = bs.t_diverged
@@ -348,7 +351,7 @@ class FinFlutterVectorEnv(VectorEnv):
         if cfg.shaping.mode != "none":
             info["reward_unshaped"] = reward
             reward = shape(cfg, reward, obs, terminated, truncated, self._k)
-        return obs, reward, terminated, truncated, _StepValues(info, reasons)
+        return obs, reward, terminated, truncated, _StepValues(info, reasons, self._every)
 
     def step(self, actions):
         if self._stepper is None:
@@ -415,8 +418,8 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
 class _StepValues:
     """One step's info values of every sub-env, made into the vector layout under a mask."""
 
-    def __init__(self, vals: dict, reasons: np.ndarray | None):
-        self.vals, self.reasons = vals, reasons
+    def __init__(self, vals: dict, reasons: np.ndarray | None, every: np.ndarray):
+        self.vals, self.reasons, self.every = vals, reasons, every
 
     @property
     def ended(self) -> bool:
@@ -426,13 +429,13 @@ class _StepValues:
     def copy(self) -> _StepValues:
         vals = {k: ({kk: vv.copy() for kk, vv in v.items()} if isinstance(v, dict) else v.copy())
                 for k, v in self.vals.items()}
-        return _StepValues(vals, None if self.reasons is None else self.reasons.copy())
+        return _StepValues(vals, None if self.reasons is None else self.reasons.copy(), self.every)
 
     def info(self, mask: np.ndarray | None = None) -> dict:
         """The values in the vector layout under ``mask`` (None: every sub-env)."""
         every = mask is None
         if every:
-            mask = np.ones(self.vals["t"].shape[0], bool)
+            mask = self.every
         info = vector_info.masked(self.vals, mask, every)
         if self.reasons is not None:
             ended = mask & (self.reasons != None)  # noqa: E711 — elementwise on an object array

@@ -21,10 +21,11 @@ def masked(values: dict, mask: np.ndarray, every: bool = False) -> dict:
     The arrays are used as they are (callers pass fresh ones); entries outside ``mask`` are
     cleared to 0 / ``None`` so that they carry nothing from an ignored step. ``every``: the
     caller knows that ``mask`` is all true (the common step: nothing to check or clear), and
-    every ``_key`` is that one array, made read-only (so that no key's mask changes another's).
+    every ``_key`` is that one array, which must be read-only (so that no key's mask changes
+    another's; the env keeps one for all its steps).
     """
     if every:
-        mask.flags.writeable = False
+        assert not mask.flags.writeable
         return _masked(values, None, mask, shared=True)
     if not mask.any():  # no sub-env reports these keys: absent, as in SyncVectorEnv
         return {}

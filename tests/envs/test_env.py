@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 import flutter_env.envs  # noqa: F401  (registers the ids)
 from flutter_env.envs import SCENARIOS, env_ids
 from flutter_env.envs.fin_flutter import FinFlutterEnv
+from flutter_env.envs.vector import FinFlutterVectorEnv
 from flutter_env.errors import ParameterError
 
 SHORT = {"episode_duration": 0.05}
@@ -106,6 +107,12 @@ def test_bad_actions_and_config():
     clip.reset(seed=0)
     _, _, _, _, info = clip.step(np.array([3.0], np.float32))
     assert info["n_clipped_actions"] == 1
+    venv = FinFlutterVectorEnv(3, episode_duration=0.01, clip_actions=True)
+    venv.reset(seed=0)
+    actions = np.array([[3.0], [np.nan], [0.5]])  # float64: the env reads the caller's own array
+    _, _, _, _, info = venv.step(actions)
+    assert info["n_clipped_actions"].tolist() == [1, 1, 0]
+    assert actions[0, 0] == 3.0 and np.isnan(actions[1, 0])  # clipped for the step, not in place
     for bad, msg in [({"speed": -1}, r"speed must be in \[0, 3000"), ({"freeplay_deg": -0.1}, "freeplay_deg"),
                      ({"friction": "sticky"}, "friction design"), ({"action_mode": "torque"}, "action_mode"),
                      ({"substep": 3e-4}, "whole multiple"), ({"mach": 2}, "unknown env config keys"),
