@@ -215,10 +215,14 @@ def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, c
                scales, frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals):
     for t in prange(SCR.shape[0]):  # chunks of envs, one scratch row each (kr.scratch_rows)
         lo, hi = kr.chunk(X.shape[0], SCR.shape[0], t)
+        # the chunk's physics, then its envs' arithmetic: a loop of each (rather than both per env)
+        # ran the step 3.5 % faster at 1024 distinct speeds and 1.5 % at one (medians of 25
+        # alternating blocks); no env's finish_row reads what another env's advance writes
         for b in range(lo, hi):
             st[b, ST_ACT], st[b, ST_UAUG] = act[b], uaug[b]
             kr.advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], cmd_eff[b], uaug[b], text[b], n_sub, ip,
                        cp, SCR[t], norec, 1)
+        for b in range(lo, hi):
             finish_row(b, X, IS[b, kr.IS_DIV] != 0, FS[b, kr.FS_T], TP, pos, c, scales, frames, st, k,
                        n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals)
 
