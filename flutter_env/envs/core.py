@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flutter_env.envs.config import FinFlutterConfig
+from flutter_env.envs.guidance import hold_command
 from flutter_env.envs.rewards import reference_angle
 from flutter_env.envs.scenario import Scenario
 from flutter_env.model.assembly import FinActuatorSystem
@@ -33,18 +34,30 @@ class ScenarioArrays:
     ref_angle: np.ndarray
     guidance: np.ndarray  # bool: tracking term active
     command: np.ndarray  # (N, n_steps) δ_cmd [rad]
+    zero_command: np.ndarray  # bool: the row of ``command`` is all zeros (nothing to write for ``hold``)
 
     @staticmethod
     def empty(n: int, n_steps: int) -> ScenarioArrays:
         z = lambda: np.zeros(n)  # noqa: E731
-        return ScenarioArrays(z(), z(), z(), z(), np.zeros(n, bool), np.zeros((n, n_steps)))
+        return ScenarioArrays(z(), z(), z(), z(), np.zeros(n, bool), np.zeros((n, n_steps)), np.ones(n, bool))
 
-    def put(self, i: int, sc: Scenario, cfg: FinFlutterConfig) -> None:
-        """Row ``i`` from a scenario (its friction goes to the stepper's parameters, not here)."""
-        self.speed[i], self.freeplay[i], self.noise[i] = sc.speed, sc.freeplay, sc.noise
-        self.ref_angle[i] = reference_angle(sc.freeplay, cfg.reward)
-        self.guidance[i] = sc.guidance != "hold"
-        self.command[i] = sc.command
+    def put(self, idx, scenarios: list[Scenario], cfg: FinFlutterConfig) -> None:
+        """Rows ``idx`` from their scenarios (their friction goes to the stepper's parameters, not here)."""
+        idx = np.atleast_1d(idx)
+        self.speed[idx] = [sc.speed for sc in scenarios]
+        self.freeplay[idx] = [sc.freeplay for sc in scenarios]
+        self.noise[idx] = [sc.noise for sc in scenarios]
+        self.ref_angle[idx] = [reference_angle(sc.freeplay, cfg.reward) for sc in scenarios]
+        self.guidance[idx] = [sc.guidance != "hold" for sc in scenarios]
+        hold = hold_command(self.command.shape[1])
+        for i, sc in zip(idx.tolist(), scenarios, strict=True):
+            if sc.command is hold:
+                if not self.zero_command[i]:
+                    self.command[i] = 0.0
+                    self.zero_command[i] = True
+            else:
+                self.command[i] = sc.command
+                self.zero_command[i] = False
 
 
 def friction_power(v: np.ndarray, z: np.ndarray, tp: np.ndarray) -> np.ndarray:

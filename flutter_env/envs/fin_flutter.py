@@ -212,7 +212,7 @@ class FinFlutterEnv(gym.Env):
         super().reset(seed=seed)
         self._drawer = drawer_for(self._drawer, self.cfg, self.system.params.friction)
         self.scenario = self._drawer.draw(self.np_random, options)
-        self._arr.put(0, self.scenario, self.cfg)
+        self._arr.put(0, [self.scenario], self.cfg)
         st = self._stepper_for(self.scenario)
         x = st.reset(delta0=self.scenario.delta0)
         buf, a = self._buf, self._arr

@@ -19,7 +19,8 @@ PROFILES = ("hold", "steps", "sines")
 
 
 @functools.lru_cache(maxsize=8)
-def _hold(n_steps: int) -> np.ndarray:
+def hold_command(n_steps: int) -> np.ndarray:
+    """The ``hold`` profile of ``n_steps`` steps: one shared read-only array of zeros."""
     zeros = np.zeros(n_steps)
     zeros.flags.writeable = False
     return zeros
@@ -32,7 +33,7 @@ def command_profile(kind: str, n_steps: int, dt: float, amplitude: float,
     ``hold`` gives one shared read-only array of zeros (a reset per episode need not make one).
     """
     if kind == "hold" or amplitude == 0.0:
-        return _hold(int(n_steps))
+        return hold_command(int(n_steps))
     t = np.arange(n_steps) * dt
     if kind == "steps":
         cmd = np.zeros(n_steps)

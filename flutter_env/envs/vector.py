@@ -161,14 +161,16 @@ class FinFlutterVectorEnv(VectorEnv):
         bs = self._batch()
         shared = check_options(options) if per_env is None else None  # the same for every sub-env: once
         self._drawer = drawer = drawer_for(self._drawer, self.cfg, self.system.params.friction)
+        scenarios = []
         for i in idx:
             self._normals.sync(i)  # the generator as one-at-a-time noise draws left it
             if shared is not None:
-                sc = drawer.draw(self._rngs[i], shared, checked=True)
+                scenarios.append(drawer.draw(self._rngs[i], shared, checked=True))
             else:
-                sc = drawer.draw(self._rngs[i], {**(options or {}), **(per_env[i] or {})})
+                scenarios.append(drawer.draw(self._rngs[i], {**(options or {}), **(per_env[i] or {})}))
+        for i, sc in zip(idx.tolist(), scenarios, strict=True):
             self._scenarios[i] = sc
-            self._arr.put(int(i), sc, self.cfg)
+        self._arr.put(idx, scenarios, self.cfg)
         a = self._arr
         bs.load_params(idx, self._trajectory_params(idx))
         bs.reset(idx, speeds=a.speed[idx], delta0=np.array([self._scenarios[i].delta0 for i in idx]))

@@ -46,3 +46,19 @@ def test_hold_command_is_shared_and_read_only():
     assert a is b and not a.flags.writeable and not a.any() and a.shape == (1000,)
     with pytest.raises(ValueError):
         a[0] = 1.0
+
+
+def test_command_rows_follow_the_scenarios_through_resets():
+    """A ``hold`` row is written once (zeros), a drawn profile every time: the table is each scenario's."""
+    from flutter_env.envs.vector import FinFlutterVectorEnv
+
+    profiles = {"guidance": {"dist": "choice", "values": ["hold", "steps", "sines"]}}
+    venv = FinFlutterVectorEnv(6, episode_duration=0.05, guidance_amplitude_deg=0.5, randomize=profiles)
+    venv.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        venv.reset(options={"reset_mask": rng.uniform(size=6) < 0.5})
+        arr = venv._arr
+        for i, sc in enumerate(venv._scenarios):
+            assert np.array_equal(arr.command[i], sc.command)
+            assert arr.zero_command[i] == (sc.guidance == "hold")
