@@ -113,6 +113,7 @@ class BatchStepper:
         self._cmd = np.zeros(N)
         self._uaug = np.zeros(N)
         self._text = np.zeros(N)
+        self._held: dict[str, float | None] = {}  # the scalar each input buffer holds, if one
         self._norec = np.empty((0, self.n + 1))  # the kernels' record array: nothing recorded
         self.reset()
 
@@ -213,19 +214,22 @@ class BatchStepper:
     def _inputs(self, cmd, u_aug, t_ext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The ``(N,)`` input arrays of a call: a float64 contiguous ``(N,)`` array as it is (the
         kernels only read it, during the call), anything else checked and copied to the batch's own."""
-        out = []
-        for buf, val, name in ((self._cmd, cmd, "cmd"), (self._uaug, u_aug, "u_aug"),
-                               (self._text, t_ext, "t_ext")):
-            if type(val) is np.ndarray and val.shape == buf.shape and val.dtype == np.float64 \
-                    and val.flags.c_contiguous:
-                out.append(val)
-                continue
-            if isinstance(val, (float, int)) or np.ndim(val) == 0:
-                buf.fill(float(val))
-            else:
-                buf[:] = _per_traj(val, self.N, name)
-            out.append(buf)
-        return out[0], out[1], out[2]
+        return (self._input(self._cmd, cmd, "cmd"), self._input(self._uaug, u_aug, "u_aug"),
+                self._input(self._text, t_ext, "t_ext"))
+
+    def _input(self, buf: np.ndarray, val, name: str) -> np.ndarray:
+        if type(val) is np.ndarray and val.dtype == np.float64 and val.shape == buf.shape \
+                and val.flags.c_contiguous:
+            return val
+        if isinstance(val, (float, int)) or np.ndim(val) == 0:
+            val = float(val)
+            if self._held.get(name) != val:  # (the buffer already holds it: the common zero torque)
+                buf.fill(val)
+                self._held[name] = val
+        else:
+            buf[:] = _per_traj(val, self.N, name)
+            self._held[name] = None
+        return buf
 
     def step(self, cmd=0.0, u_aug=0.0, n_substeps: int | None = None, t_ext=0.0) -> np.ndarray:
         """Advance every live trajectory by one control step (or ``n_substeps`` substeps).
