@@ -28,6 +28,9 @@ right before its env block so that both see the same machine load):
   seed, what autoreset does: wall time of that reset / ``n_envs``: scenario draws and
   matrix sets, the latter computed in one parallel call), the median over
   ``env_new_speed_resets`` [-] such resets, each at speeds never seen;
+  ``env_new_speed_matrices_ms`` [ms]: what the new speeds add to a reset, per sub-env (a
+  seeded reset at new speeds less the same seeded reset again, its speeds then known: the
+  matrix sets; the rest of ``env_new_speed_ms`` is the resets' Python bookkeeping);
   ``env_seeded_reset_ms`` [ms]: the same with an explicit seed per sub-env (a new
   generator each, Gymnasium's ``np_random``: what a ``reset(seed=...)`` costs on top);
 * ``env_n_envs`` [-], ``env_repeats`` [-].
@@ -137,14 +140,14 @@ def run_env_bench(quick: bool = False) -> dict:
     episode_steps = venv.unwrapped.cfg.n_steps
     venv.reset(seed=1)
     kernel = _kernel_like(venv)
-    # (a step's cost depends on the episode's time: the release transient, with its freeplay
-    # impacts, costs more per step than the limit cycle later on; so the kernel runs episodes too)
+    # (the kernel runs episodes from release too, as the env does: a release transient and a
+    # settled limit cycle need not cost the same per step; measured here within 1-2 %)
     release = np.radians([s["delta0_deg"] for s in venv.unwrapped.scenarios])
     rate, k_rate, ratio = _paired(venv, episode_steps + 1, repeats, kernel,  # + the NEXT_STEP reset step
                                   restart=lambda: kernel.reset(delta0=release))
-    reset_ms, seeded_ms = [], []
-    for r in range(repeats):  # all n_envs sub-envs at speeds never seen, each time
-        for seed, times in ((None, reset_ms), (10_000 * (r + 1), seeded_ms)):
+    reset_ms, seeded_ms, known_ms = [], [], []
+    for r in range(repeats):  # all n_envs sub-envs at speeds never seen, each time (then seen)
+        for seed, times in ((None, reset_ms), (10_000 * (r + 1), seeded_ms), (10_000 * (r + 1), known_ms)):
             t = time.perf_counter()
             venv.reset(seed=seed)  # (no seed: each sub-env's generator goes on, so its next speed is new)
             times.append((time.perf_counter() - t) / n_envs * 1e3)
@@ -152,5 +155,6 @@ def run_env_bench(quick: bool = False) -> dict:
     out.update(env_new_speed_steps_per_s=rate, env_new_speed_kernel_steps_per_s=k_rate,
                env_new_speed_kernel_ratio=ratio, env_new_speed_episode_steps=episode_steps,
                env_new_speed_ms=float(np.median(reset_ms)), env_seeded_reset_ms=float(np.median(seeded_ms)),
+               env_new_speed_matrices_ms=float(np.median(np.subtract(seeded_ms, known_ms))),
                env_new_speed_resets=repeats, env_n_envs=n_envs, env_repeats=repeats)
     return out

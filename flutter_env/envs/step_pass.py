@@ -210,6 +210,15 @@ def finish_row(b: int, X, diverged: bool, t: float, TP, pos, c, scales, frames, 
     vals[V_SUBSTEP, b] = c[C_SUBSTEP] / (1 << int(TP[b, kr.TP_REF]))  # the step's integration step [s]
 
 
+@njit(cache=True)
+def in_unit_interval(act) -> bool:
+    """Whether every action lies in [-1, 1] (False for NaN): one pass, no temporary."""
+    for a in act:
+        if not -1.0 <= a <= 1.0:
+            return False
+    return True
+
+
 # ----------------------------------------------------------------------------- drivers
 def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, cp, SCR, norec, act, pos, c,
                scales, frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals):

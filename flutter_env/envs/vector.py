@@ -314,7 +314,7 @@ class FinFlutterVectorEnv(VectorEnv):
         cfg, a_arr, N, buf = self.cfg, self._arr, self.num_envs, self._buf
         acts = action_batch(actions, N)
         act = acts[:, 0]
-        if not np.abs(act).max() <= 1.0:  # (false for NaN too) some actions need a look
+        if not step_pass.in_unit_interval(act):  # some actions need a look
             act = act.copy()  # (float64 actions come as the caller's own array: never changed)
             bad = ~np.isfinite(act) | (act < -1.0) | (act > 1.0)
             for i in np.flatnonzero(bad):
@@ -335,11 +335,12 @@ class FinFlutterVectorEnv(VectorEnv):
         finite, terminated, truncated = flags
         if self.render_mode is not None:
             self._record(u_aug)
-        info = {"reward_terms": {k: vals[step_pass.V_LCO + j] for j, k in enumerate(step_pass.TERM_ROWS)},
-                "friction_power_w": vals[step_pass.V_POWER], "friction_energy_j": vals[step_pass.V_ENERGY],
-                "fin_angle_deg": vals[step_pass.V_FIN_DEG], "command_deg": vals[step_pass.V_CMD_DEG],
-                "voltage_aug_v": vals[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
-                "t": vals[step_pass.V_T], "substep_s": vals[step_pass.V_SUBSTEP]}
+        row = list(vals)  # (its rows as views, in one call)
+        info = {"reward_terms": {k: row[step_pass.V_LCO + j] for j, k in enumerate(step_pass.TERM_ROWS)},
+                "friction_power_w": row[step_pass.V_POWER], "friction_energy_j": row[step_pass.V_ENERGY],
+                "fin_angle_deg": row[step_pass.V_FIN_DEG], "command_deg": row[step_pass.V_CMD_DEG],
+                "voltage_aug_v": row[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
+                "t": row[step_pass.V_T], "substep_s": row[step_pass.V_SUBSTEP]}
         reasons = None  # (set below exactly when some sub-env ended: _StepValues.ended)
         if np.count_nonzero(flags[step_pass.F_TERMINATED:]):  # (one call for both rows)
             done = terminated | truncated
