@@ -7,7 +7,7 @@ batched scan. Timings are the best of a few repetitions (the machine may be shar
 returns a flat dict; every field and its unit:
 
 Case and accuracy settings
-    ``schema`` (-): ``flutter_env.bench/2`` (docs/cli.md, version history).
+    ``schema`` (-): ``flutter_env.bench/3`` (docs/cli.md, version history).
     ``model`` (-): the model preset the integrator is timed on (``v0``, fixed so that figures
     compare across versions; the env figures use ``FinFlutter-LightFriction-v0``, the same model).
     ``speed_m_s`` (m/s): flight speed of the single-trajectory and reference runs.
@@ -74,7 +74,7 @@ import time
 
 import numpy as np
 
-SCHEMA = "flutter_env.bench/2"
+SCHEMA = "flutter_env.bench/3"
 GOALS = {"goal_single_realtime_factor": 500.0, "goal_batch_steps_per_s": 1e6, "goal_speedup": 1e4,
          "goal_lco_amplitude_rel_diff": 5e-3}
 
