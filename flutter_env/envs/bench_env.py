@@ -38,6 +38,7 @@ right before its env block so that both see the same machine load):
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 
@@ -106,6 +107,11 @@ def _paired(venv, n_steps: int, repeats: int, kernel=None, restart=None) -> tupl
 def run_env_bench(quick: bool = False) -> dict:
     """Single and batched environment steps per second, and the batched env against its kernel."""
     repeats = 3 if quick else 5
+    # each section starts from a collected heap: garbage left by what ran before (the integrator
+    # bench, an earlier section's env; their matrix caches hold hundreds of MB) is otherwise freed
+    # by a collection inside a timed block (measured after the integrator bench in one process:
+    # env_new_speed_ms 0.17 / 0.21 ms without, 0.11 ms with)
+    gc.collect()
     env = gym.make(ENV_ID)
     env.reset(seed=0)
     a = np.zeros(1, np.float32)
@@ -121,6 +127,7 @@ def run_env_bench(quick: bool = False) -> dict:
     single()  # compile and warm caches
     single_rate = _median_rate(single, n_single, repeats)
     env.close()
+    gc.collect()
     out = {"env_single_steps_per_s": single_rate}
     n_envs = 256 if quick else 1024
     n_steps = 20 if quick else 100
@@ -131,10 +138,12 @@ def run_env_bench(quick: bool = False) -> dict:
     out.update(env_batched_steps_per_s=rate, env_batched_kernel_steps_per_s=k_rate,
                env_batched_kernel_ratio=ratio)
     venv.close()
+    gc.collect()
     venv = gym.make_vec(ENV_ID, randomize=SPEEDS, **mk)
     venv.reset(seed=0)
     out["env_batched_random_speeds_steps_per_s"] = _paired(venv, n_steps, repeats)[0]
     venv.close()
+    gc.collect()
     # every sub-env starts one episode (the task's length) at a fresh speed in each block
     venv = gym.make_vec(ENV_ID, randomize=SPEEDS, **mk)
     episode_steps = venv.unwrapped.cfg.n_steps
@@ -152,6 +161,7 @@ def run_env_bench(quick: bool = False) -> dict:
             venv.reset(seed=seed)  # (no seed: each sub-env's generator goes on, so its next speed is new)
             times.append((time.perf_counter() - t) / n_envs * 1e3)
     venv.close()
+    gc.collect()
     out.update(env_new_speed_steps_per_s=rate, env_new_speed_kernel_steps_per_s=k_rate,
                env_new_speed_kernel_ratio=ratio, env_new_speed_episode_steps=episode_steps,
                env_new_speed_ms=float(np.median(reset_ms)), env_seeded_reset_ms=float(np.median(seeded_ms)),
