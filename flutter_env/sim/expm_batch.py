@@ -295,34 +295,23 @@ def expm(A):
 
 
 @njit(cache=True)
-def balance_pattern(M):
-    """``(row_nz, n_row, col_nz, n_col)``: the off-diagonal non-zeros of ``M``, which the balancing visits.
-
-    ``row_nz[i, :n_row[i]]`` lists the columns of row ``i``'s non-zeros and ``col_nz[j, :n_col[j]]``
-    the rows of column ``j``'s, in ascending order (as the dense loop adds them). A pattern of
-    a matrix with more non-zeros serves as well (a listed zero adds nothing to a sum and scales
-    to itself): :mod:`flutter_env.sim.mode_sets` takes one pattern per mode for every speed.
-    """
-    n = M.shape[0]
+def balance_in_place(Mb, d) -> None:
+    """``Mb ← D⁻¹ Mb D``, ``d`` the powers of two of ``D``: :func:`balance` on ``Mb`` itself."""
+    n = Mb.shape[0]
+    d[:] = 1.0
+    # the off-diagonal non-zeros of each row (their columns) and of each column (their rows),
+    # in ascending order, as the dense loop adds them
     row_nz = np.empty((n, n), np.int64)
     col_nz = np.empty((n, n), np.int64)
     n_row = np.zeros(n, np.int64)
     n_col = np.zeros(n, np.int64)
     for i in range(n):  # (one pass by rows: row i comes to each column's list in ascending order)
         for j in range(n):
-            if j != i and M[i, j] != 0.0:
+            if j != i and Mb[i, j] != 0.0:
                 row_nz[i, n_row[i]] = j
                 n_row[i] += 1
                 col_nz[j, n_col[j]] = i
                 n_col[j] += 1
-    return row_nz, n_row, col_nz, n_col
-
-
-@njit(cache=True)
-def balance_in_place(Mb, d, row_nz, n_row, col_nz, n_col) -> None:
-    """``Mb ← D⁻¹ Mb D``, ``d`` the powers of two of ``D`` (:func:`balance`, :func:`balance_pattern`)."""
-    n = Mb.shape[0]
-    d[:] = 1.0
     converged = False
     while not converged:
         converged = True
@@ -359,14 +348,13 @@ def balance(M):
 
     The scaling loop of EISPACK ``balanc`` / LAPACK ``dgebal`` without permutations (radix 2,
     a row/column pair rescaled while that shrinks their norm sum by 5 % or more). The sums
-    and rescalings run over the off-diagonal entries that are not exact zeros, listed once
-    (:func:`balance_pattern`; a power-of-two scaling keeps a zero zero): the dense loop's bits,
-    as a zero adds nothing to a sum and scales to itself; the augmented matrices are ~90 % zeros.
+    and rescalings run over the off-diagonal entries that are not exact zeros, listed once (a
+    power-of-two scaling keeps a zero zero): the dense loop's bits, as a zero adds nothing to
+    a sum and scales to itself; the augmented matrices are ~90 % zeros.
     """
     Mb = M.copy()
     d = np.ones(M.shape[0])
-    row_nz, n_row, col_nz, n_col = balance_pattern(M)
-    balance_in_place(Mb, d, row_nz, n_row, col_nz, n_col)
+    balance_in_place(Mb, d)
     return Mb, d
 
 

@@ -218,8 +218,7 @@ class MatrixSets:
         self._extra = np.ascontiguousarray(kernel_rows(system)[2:4])
         self._poly = speed_polynomial(system)
         self._speed_rows = (None if self._poly is None else
-                            ms.SpeedRows(*self._poly, self.substep, self.levels, _RAMPS, self._extra,
-                                         n_out(self.n)))
+                            ms.SpeedRows(*self._poly, self.substep, self.levels, _RAMPS, self._extra))
         self.mat = aligned_empty((max(1, int(capacity)), 2, 3, self.levels + 1, self.n + kr.NXI,
                                   n_out(self.n)))
         self.n_computed = 0

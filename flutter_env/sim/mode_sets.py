@@ -97,14 +97,12 @@ def padded_size(w: int) -> int:
 
 
 @njit(cache=True)
-def _put_level(T, out, n: int, extra, acc, ref, rows, partial: bool) -> None:
+def _put_level(T, out, n: int, extra, acc) -> None:
     """``out = ([Φ|Γ0|Γ1]`` with the rows ``extra·[Φ|Γ0|Γ1]`` appended``)ᵀ``, zero padded.
 
     ``out``'s rows bound the columns of ``T`` read (``T`` may carry zero padding columns);
     ``acc`` is a work array of ``extra``'s shape[0] rows and ``T``'s columns. The appended rows
     are summed over ``i`` in ascending order, a row at a time (SIMD), as a dot product would.
-    ``partial``: only the rows ``rows`` of ``T`` and the appended ones are transposed, the
-    others copied from the reference level ``ref`` (the speed rows' levels, :class:`SpeedRows`).
     """
     w, ne = out.shape[0], extra.shape[0]
     acc[:, :] = 0.0
@@ -114,14 +112,6 @@ def _put_level(T, out, n: int, extra, acc, ref, rows, partial: bool) -> None:
             if e != 0.0:  # (most of the two rows are zeros; a zero term adds nothing to a sum from +0)
                 for j in range(acc.shape[1]):
                     acc[r, j] += e * T[i, j]
-    if partial:
-        out[:, :] = ref
-        for j in range(w):
-            for i in rows:
-                out[j, i] = T[i, j]
-            for r in range(ne):
-                out[j, n + r] = acc[r, j]
-        return
     for j in range(w):
         for i in range(n):
             out[j, i] = T[i, j]
@@ -144,36 +134,32 @@ def _double_step(T, new, rows, n: int, m: int, ramps) -> None:
 
 
 @njit(cache=True)
-def _levels(TL, rows, n: int, m: int, ramps, extra, out, ref, partial: bool) -> None:
-    """``out[k]`` from ``TL[k]``, ``k = K..0``, the rows ``rows`` of ``TL[k-1]`` squared up from ``TL[k]``.
-
-    ``ref``, ``partial``: a reference set of ``out``'s shape, and whether to use it (:func:`_put_level`).
-    """
+def _levels(TL, rows, n: int, m: int, ramps, extra, out) -> None:
+    """``out[k]`` from ``TL[k]``, ``k = K..0``, the rows ``rows`` of ``TL[k-1]`` squared up from ``TL[k]``."""
     K = TL.shape[0] - 1
     acc = np.empty((extra.shape[0], TL.shape[2]))
     for k in range(K, -1, -1):
-        _put_level(TL[k], out[k], n, extra, acc, ref[k], rows, partial)
+        _put_level(TL[k], out[k], n, extra, acc)
         if k > 0:
             _double_step(TL[k], TL[k - 1], rows, n, m, ramps)
 
 
 @njit(cache=True)
-def _finish(R, d, TL, rows, n: int, m: int, ramps, extra, out, ref, partial: bool) -> None:
+def _finish(R, d, TL, rows, n: int, m: int, ramps, extra, out) -> None:
     """Rows ``rows`` of the finest level ``TL[K] = D R D⁻¹`` (``R`` the balanced matrix's
     exponential, as :func:`~flutter_env.sim.expm_batch.balanced_expm` scales it), then the levels."""
     K = TL.shape[0] - 1
     for i in rows:
         for j in range(R.shape[1]):
             TL[K, i, j] = R[i, j] * (d[i] / d[j])
-    _levels(TL, rows, n, m, ramps, extra, out, ref, partial)
+    _levels(TL, rows, n, m, ramps, extra, out)
 
 
 @njit(cache=True)
-def _balanced_set(M, d, row_nz, n_row, col_nz, n_col, K: int, n: int, m: int, ramps, extra, out, W,
-                  TL) -> int:
-    """:func:`reference_mode_set` from the augmented matrix ``M`` (balanced in place, its pattern given)."""
+def _balanced_set(M, d, K: int, n: int, m: int, ramps, extra, out, W, TL) -> int:
+    """:func:`reference_mode_set` from the augmented matrix ``M`` (balanced in place)."""
     w = M.shape[0]
-    eb.balance_in_place(M, d, row_nz, n_row, col_nz, n_col)
+    eb.balance_in_place(M, d)
     deg = eb.pade_degree(eb.one_norm(M))
     every = np.arange(w)
     if deg < 4:
@@ -181,7 +167,7 @@ def _balanced_set(M, d, row_nz, n_row, col_nz, n_col, K: int, n: int, m: int, ra
         R = W[8]
     else:
         status, R = 1, eb.expm(M)
-    _finish(R, d, TL, every[:n], n, m, ramps, extra, out, out, False)
+    _finish(R, d, TL, every[:n], n, m, ramps, extra, out)
     return deg if status == 0 else -1
 
 
@@ -194,9 +180,7 @@ def reference_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, d) -> i
     serve as :func:`speed_rows_mode_set`'s reference, -1 when not (degree 13, or rows swapped).
     """
     M = augmented(A, B, h / 2.0 ** K, ramps, W.shape[1])
-    row_nz, n_row, col_nz, n_col = eb.balance_pattern(M)
-    return _balanced_set(M, d, row_nz, n_row, col_nz, n_col, K, A.shape[0], B.shape[1], ramps, extra, out, W,
-                         TL)
+    return _balanced_set(M, d, K, A.shape[0], B.shape[1], ramps, extra, out, W, TL)
 
 
 @njit(cache=True)
@@ -208,34 +192,32 @@ def mode_set(A, B, h: float, K: int, ramps, extra, out) -> None:
 
 
 @njit(cache=True)
-def _speed_rows_set(M, d, row_nz, n_row, col_nz, n_col, K: int, n: int, m: int, ramps, extra, out, W, TL,
-                    rows, is_row, d_ref, deg: int, ref) -> bool:
-    """:func:`speed_rows_mode_set` from the augmented matrix ``M`` (balanced in place, its pattern given)."""
-    eb.balance_in_place(M, d, row_nz, n_row, col_nz, n_col)
+def _speed_rows_set(M, d, K: int, n: int, m: int, ramps, extra, out, W, TL, rows, is_row, d_ref,
+                    deg: int) -> bool:
+    """:func:`speed_rows_mode_set` from the augmented matrix ``M`` (balanced in place)."""
+    eb.balance_in_place(M, d)
     for i in range(M.shape[0]):
         if not is_row[i] and d[i] != d_ref[i]:
             return False
     if eb.pade_degree(eb.one_norm(M)) != deg or eb.pade_rows(M, eb.PADE[deg], rows, is_row, W) != 0:
         return False
-    _finish(W[8], d, TL, rows, n, m, ramps, extra, out, ref, True)
+    _finish(W[8], d, TL, rows, n, m, ramps, extra, out)
     return True
 
 
 @njit(cache=True)
 def speed_rows_mode_set(A, B, h: float, K: int, ramps, extra, out, W, TL, rows, is_row, d_ref,
-                        deg: int, ref) -> bool:
+                        deg: int) -> bool:
     """:func:`mode_set` computing only the rows ``rows`` (``is_row`` flags them), the others given.
 
     ``W``, ``TL`` hold the fixed rows of a :func:`reference_mode_set` run (scale factors
-    ``d_ref``, degree row ``deg``, its output ``ref``) of a mode with the same fixed rows; only
-    the rows ``rows`` are computed, the others copied from ``ref``. False (``out`` unwritten)
-    where this speed's balancing or Padé degree differ from the reference's, or pivoting would
-    swap rows: the caller then computes the whole set.
+    ``d_ref``, degree row ``deg``) of a mode with the same fixed rows; only the rows ``rows``
+    are written. False (``out`` unwritten) where this speed's balancing or Padé degree differ
+    from the reference's, or pivoting would swap rows: the caller then computes the whole set.
     """
-    M = augmented(A, B, h / 2.0 ** K, ramps, W.shape[1])
-    row_nz, n_row, col_nz, n_col = eb.balance_pattern(M)
-    return _speed_rows_set(M, np.empty(M.shape[0]), row_nz, n_row, col_nz, n_col, K, A.shape[0], B.shape[1],
-                           ramps, extra, out, W, TL, rows, is_row, d_ref, deg, ref)
+    w = W.shape[1]
+    return _speed_rows_set(augmented(A, B, h / 2.0 ** K, ramps, w), np.empty(w), K, A.shape[0], B.shape[1],
+                           ramps, extra, out, W, TL, rows, is_row, d_ref, deg)
 
 
 def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
@@ -249,26 +231,24 @@ def _mode_sets(A, B, h: float, K: int, ramps, extra, mat, slots) -> None:
 
 
 def _mode_sets_poly(CA, CB, speeds, h: float, K: int, ramps, extra, mat, slots, finite,
-                    fast, rows, n_rows, is_row, d_ref, deg, W, TL, REF, row_nz, n_row, col_nz, n_col, WW, TW,
-                    MW, DW) -> None:
+                    fast, rows, n_rows, is_row, d_ref, deg, W, TL) -> None:
     """:func:`_mode_sets` with the mode matrices of each speed made here (:func:`augmented_poly`).
 
     ``finite[s]`` is cleared where a speed's matrices have a non-finite entry (its sets are
     then not computed). The tasks (speed, mode) run in ``W.shape[0]`` chunks, chunk ``t``
-    with the work arrays ``W[t]``, ``TL[t]`` (speed rows; ``REF[f]`` their reference sets), ``WW[t]``,
-    ``TW[t]`` (whole sets),
-    ``MW[t]``, ``DW[t]`` (the augmented matrix and its scale factors); mode ``(c, q)`` has the
-    balancing pattern ``row_nz[c, q]``… (of every speed: :class:`SpeedRows`) and, with
-    ``fast[c, q] = f >= 0``, speed rows ``rows[f, :n_rows[f]]``.
+    with the work arrays ``W[t]``, ``TL[t]``; mode ``(c, q)`` with ``fast[c, q] = f >= 0`` has
+    speed rows ``rows[f, :n_rows[f]]`` (:class:`SpeedRows`).
     """
     n_modes = CA.shape[1] * CA.shape[2]
     n, m = CA.shape[3], CB.shape[4]
     n_tasks = speeds.size * n_modes
     n_chunks = W.shape[0]
     tau = h / 2.0 ** K
+    w = W.shape[3]
     for t in prange(n_chunks):
         lo, hi = kr.chunk(n_tasks, n_chunks, t)
-        M, d = MW[t], DW[t]
+        M, d = np.empty((w, w)), np.empty(w)  # (the chunk's augmented matrix and scale factors, and
+        WW, TW = np.empty((eb.PADE_WORK, w, w)), np.empty((K + 1, n, w))  # its work for whole sets)
         for task in range(lo, hi):
             s = task // n_modes
             c = (task % n_modes) // CA.shape[2]
@@ -279,13 +259,11 @@ def _mode_sets_poly(CA, CB, speeds, h: float, K: int, ramps, extra, mat, slots, 
             out = mat[slots[s], c, q]
             f = fast[c, q]
             if f >= 0:
-                if _speed_rows_set(M, d, row_nz[c, q], n_row[c, q], col_nz[c, q], n_col[c, q], K, n, m, ramps,
-                                   extra, out, W[t, f], TL[t, f], rows[f, :n_rows[f]], is_row[f], d_ref[f],
-                                   deg[f], REF[f]):
+                if _speed_rows_set(M, d, K, n, m, ramps, extra, out, W[t, f], TL[t, f], rows[f, :n_rows[f]],
+                                   is_row[f], d_ref[f], deg[f]):
                     continue
                 augmented_poly(CA, CB, c, q, speeds[s], tau, ramps, M)  # (balanced in place: again)
-            _balanced_set(M, d, row_nz[c, q], n_row[c, q], col_nz[c, q], n_col[c, q], K, n, m, ramps, extra,
-                          out, WW[t], TW[t])
+            _balanced_set(M, d, K, n, m, ramps, extra, out, WW, TW)
 
 
 #: :func:`_mode_sets` over every core, and on one thread (a few speeds: no thread wake-up, which
@@ -323,13 +301,9 @@ def speed_rows(CA: np.ndarray, CB: np.ndarray, c: int, q: int) -> np.ndarray | N
 
 
 class SpeedRows:
-    """Reference runs and per-thread work arrays of the modes with fixed rows (module doc), and the
-    work arrays and balancing patterns of every mode's whole sets.
+    """Reference runs and per-thread work arrays of the modes with fixed rows (module doc).
 
-    ``args`` are :func:`mode_sets_poly`'s arguments after ``finite``. A mode's balancing
-    pattern (:func:`~flutter_env.sim.expm_batch.balance_pattern`) is that of its augmented
-    matrix with an entry wherever a coefficient of the speed polynomial has one: it holds
-    every non-zero of every speed (an entry that vanishes at one speed adds nothing). The references are made
+    ``args`` are :func:`mode_sets_poly`'s arguments after ``finite``. The references are made
     once, at :data:`REFERENCE_SPEED` (any speed would serve where its balancing scales the
     fixed rows as at the speeds asked for; this one, inside the paper's LCO range and the
     training range, does for every speed from 0 to ~1275 m/s of the default model: above,
@@ -338,7 +312,7 @@ class SpeedRows:
     """
 
     def __init__(self, CA: np.ndarray, CB: np.ndarray, h: float, K: int, ramps: np.ndarray,
-                 extra: np.ndarray, n_out: int):
+                 extra: np.ndarray):
         self._poly, self._h, self._K, self._ramps, self._extra = (CA, CB), h, K, ramps, extra
         n, m = CA.shape[3], CB.shape[4]
         self.w = int(padded_size(n + m + ramps.size))
@@ -357,20 +331,6 @@ class SpeedRows:
         self.deg = np.full(n_fast, -1, np.int64)
         self.W = aligned_empty((n_chunks, n_fast, eb.PADE_WORK, self.w, self.w))
         self.TL = aligned_empty((n_chunks, n_fast, K + 1, n, self.w))
-        self.ref = aligned_empty((n_fast, K + 1, n + kr.NXI, n_out))  # the reference runs' sets
-        shape = CA.shape[1:3]
-        self.patterns = (np.zeros((*shape, self.w, self.w), np.int64), np.zeros((*shape, self.w), np.int64),
-                         np.zeros((*shape, self.w, self.w), np.int64), np.zeros((*shape, self.w), np.int64))
-        reach_A, reach_B = np.abs(CA).sum(axis=0), np.abs(CB).sum(axis=0)
-        for c in range(shape[0]):
-            for q in range(shape[1]):
-                M = augmented(np.ascontiguousarray(reach_A[c, q]), np.ascontiguousarray(reach_B[c, q]), 1.0,
-                              ramps, self.w)
-                for arr, part in zip(self.patterns, eb.balance_pattern(M), strict=True):
-                    arr[c, q] = part
-        self.work = (aligned_empty((n_chunks, eb.PADE_WORK, self.w, self.w)),
-                     aligned_empty((n_chunks, K + 1, n, self.w)), aligned_empty((n_chunks, self.w, self.w)),
-                     np.empty((n_chunks, self.w)))
         self.prepared = False
 
     def prepare(self) -> None:
@@ -383,9 +343,10 @@ class SpeedRows:
         if not (np.isfinite(A).all() and np.isfinite(B).all()):
             self.prepared = True  # (no references: every set is computed whole)
             return
+        out = np.empty((self._K + 1, CA.shape[3] + kr.NXI, self.w))
         for f, (c, q) in enumerate(self.modes):
             self.deg[f] = reference_mode_set(A[c, q], B[c, q], self._h, self._K, self._ramps, self._extra,
-                                             self.ref[f], self.W[0, f], self.TL[0, f], self.d_ref[f])
+                                             out, self.W[0, f], self.TL[0, f], self.d_ref[f])
             self.fast[c, q] = f if self.deg[f] >= 0 else -1
         self.W[1:] = self.W[0]
         self.TL[1:] = self.TL[0]
@@ -393,5 +354,4 @@ class SpeedRows:
 
     @property
     def args(self) -> tuple:
-        return (self.fast, self.rows, self.n_rows, self.is_row, self.d_ref, self.deg, self.W, self.TL,
-                self.ref, *self.patterns, *self.work)
+        return self.fast, self.rows, self.n_rows, self.is_row, self.d_ref, self.deg, self.W, self.TL

@@ -39,7 +39,7 @@ def _both(sets: MatrixSets, f: int, speed: float) -> tuple[bool, np.ndarray, np.
     msets.mode_set(A, B, DEFAULT_SUBSTEP, DEFAULT_LEVELS, _RAMPS, sets._extra, whole)
     used = msets.speed_rows_mode_set(A, B, DEFAULT_SUBSTEP, DEFAULT_LEVELS, _RAMPS, sets._extra, fast,
                                      sr.W[0, f], sr.TL[0, f], sr.rows[f, :sr.n_rows[f]], sr.is_row[f],
-                                     sr.d_ref[f], int(sr.deg[f]), sr.ref[f])
+                                     sr.d_ref[f], int(sr.deg[f]))
     return used, fast, whole
 
 
