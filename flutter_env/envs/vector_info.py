@@ -26,31 +26,22 @@ def masked(values: dict, mask: np.ndarray, every: bool = False) -> dict:
     """
     if every:
         assert not mask.flags.writeable
-        return _shared(values, mask)
+        return _masked(values, None, mask, shared=True)
     if not mask.any():  # no sub-env reports these keys: absent, as in SyncVectorEnv
         return {}
     return _masked(values, None if mask.all() else ~mask, mask)
 
 
-def _masked(values: dict, off: np.ndarray | None, mask: np.ndarray) -> dict:
+def _masked(values: dict, off: np.ndarray | None, mask: np.ndarray, shared: bool = False) -> dict:
     out: dict = {}
     for key, v in values.items():
-        if isinstance(v, dict):
-            out[key] = _masked(v, off, mask)
+        if type(v) is dict:  # (the env's info values: plain dicts and arrays)
+            out[key] = _masked(v, off, mask, shared)
         else:
             if off is not None:
                 v[off] = None if v.dtype == object else 0
             out[key] = v
-        out[f"_{key}"] = mask.copy()
-    return out
-
-
-def _shared(values: dict, mask: np.ndarray) -> dict:
-    """:func:`_masked` of an all-true read-only ``mask``, shared by every key (a step's common case)."""
-    out: dict = {}
-    for key, v in values.items():
-        out[key] = _shared(v, mask) if type(v) is dict else v
-        out["_" + key] = mask
+        out["_" + key] = mask if shared else mask.copy()
     return out
 
 
