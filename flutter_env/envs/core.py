@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from flutter_env.envs.config import FinFlutterConfig
 from flutter_env.envs.guidance import hold_command
@@ -72,17 +73,45 @@ def friction_power(v: np.ndarray, z: np.ndarray, tp: np.ndarray) -> np.ndarray:
     return friction_torques(np.ascontiguousarray(z, dtype=float), v, np.atleast_2d(tp)) * v
 
 
-def action_inputs(action, cmd, cfg: FinFlutterConfig):
-    """The actuator inputs ``(u_aug [V], δ_cmd [rad])`` of normalised actions in [-1, 1].
+@njit(cache=True)
+def action_input(a: float, cmd: float, voltage_mode: bool, scale: float) -> tuple[float, float]:
+    """The actuator inputs ``(u_aug [V], δ_cmd [rad])`` of one normalised action ``a`` in [-1, 1].
 
     ``action_mode = "voltage"``: ``u_aug = a·max_voltage`` added to the PID output, the
-    command unchanged; ``"command"``: ``u_aug = 0`` and the PID command offset by
-    ``a·max_offset_deg``. Numbers or arrays (one per environment).
+    command ``cmd`` unchanged; ``"command"``: ``u_aug = 0`` and the PID command offset by
+    ``a·max_offset`` [rad]. ``voltage_mode`` and ``scale`` (``max_voltage`` [V] or
+    ``max_offset`` [rad]) come from :func:`action_scale`. Compiled: the batched env's step
+    pass calls it per sub-env; :func:`action_inputs` is the same for numbers and arrays.
     """
+    if voltage_mode:
+        return a * scale, cmd
+    return 0.0, cmd + a * scale
+
+
+def action_scale(cfg: FinFlutterConfig) -> tuple[bool, float]:
+    """``(voltage_mode, scale)`` of :func:`action_input`: ``max_voltage`` [V] or ``max_offset_deg`` in rad."""
     if cfg.action_mode == "voltage":
-        return action * cfg.max_voltage, cmd
-    no_voltage = np.zeros(np.shape(action)) if np.ndim(action) else 0.0
-    return no_voltage, cmd + action * math.radians(cfg.max_offset_deg)
+        return True, float(cfg.max_voltage)
+    return False, math.radians(cfg.max_offset_deg)
+
+
+@njit(cache=True)
+def _action_inputs(action, cmd, voltage_mode: bool, scale: float, u_aug, cmd_eff) -> None:
+    for b in range(action.size):
+        u_aug[b], cmd_eff[b] = action_input(action[b], cmd[b], voltage_mode, scale)
+
+
+def action_inputs(action, cmd, cfg: FinFlutterConfig):
+    """:func:`action_input` of numbers, or of arrays (one action and command per environment)."""
+    voltage_mode, scale = action_scale(cfg)
+    if np.ndim(action) == 0 and np.ndim(cmd) == 0:
+        return action_input(float(action), float(cmd), voltage_mode, scale)
+    a, c = np.broadcast_arrays(np.asarray(action, dtype=np.float64), np.asarray(cmd, dtype=np.float64))
+    shape = a.shape
+    u_aug, cmd_eff = np.empty(a.size), np.empty(a.size)
+    _action_inputs(np.ascontiguousarray(a).reshape(-1), np.ascontiguousarray(c).reshape(-1), voltage_mode,
+                   scale, u_aug, cmd_eff)
+    return u_aug.reshape(shape), cmd_eff.reshape(shape)
 
 
 class Indexer:

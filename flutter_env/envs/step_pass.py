@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from flutter_env.envs.core import N_FRAME, RATE_SCALE
+from flutter_env.envs.core import N_FRAME, RATE_SCALE, action_input, action_scale
 from flutter_env.envs.rewards import cost_terms, weighted_reward
 from flutter_env.model.jit import NO_REFCOUNTS, parallel_and_serial
 from flutter_env.sim import _kernels as kr
@@ -43,10 +43,11 @@ RAD_TO_DEG = 180.0 / math.pi  # NumPy's np.degrees and math.degrees multiply by 
 
 # ---- constants ``c``: angle unit a [rad], rate unit a·RATE_SCALE [rad/s], i_max [A], speed_max [m/s],
 #      obs_clip, control_dt [s], divergence penalty, weights (lco, friction, effort, tracking), P_ref [W],
-#      full-state observation (1/0), integrator substep h [s]
+#      full-state observation (1/0), integrator substep h [s], action mode voltage (1/0) and action
+#      scale (:func:`flutter_env.envs.core.action_scale`: [V] or [rad] per unit action)
 (C_A, C_RATE, C_IMAX, C_SPEED_MAX, C_CLIP, C_DT, C_PENALTY, C_W_LCO, C_W_FRICTION, C_W_EFFORT,
- C_W_TRACKING, C_P_REF, C_FULL, C_SUBSTEP) = range(14)
-N_C = 14
+ C_W_TRACKING, C_P_REF, C_FULL, C_SUBSTEP, C_VOLTAGE, C_ACTION_SCALE) = range(16)
+N_C = 16
 # ---- state positions ``pos``: y_s, ẏ_s, δ, δ̇, i (the last state entry is the bristle z)
 P_YS, P_YSD, P_D, P_DD, P_I = range(5)
 # ---- per-env float columns ``st``
@@ -71,6 +72,8 @@ def constants(cfg, ix) -> np.ndarray:
         w.divergence_penalty
     c[C_W_LCO], c[C_W_FRICTION], c[C_W_EFFORT], c[C_W_TRACKING] = w.lco, w.friction, w.effort, w.tracking
     c[C_P_REF], c[C_FULL], c[C_SUBSTEP] = w.reference_power_w, float(cfg.full_state_obs), cfg.substep
+    voltage_mode, c[C_ACTION_SCALE] = action_scale(cfg)
+    c[C_VOLTAGE] = float(voltage_mode)
     return c
 
 
@@ -88,6 +91,7 @@ class Buffers:
         self.frames = np.zeros((n, cfg.frame_stack, N_FRAME))
         self.st = np.zeros((n, N_ST))
         self.k = np.zeros(n, np.int64)
+        self.ended = np.zeros(kr.scratch_rows(), np.int64)  # (step_envs: envs ended per chunk)
         self.n_steps = int(cfg.n_steps)
         self.n_obs = N_FRAME * cfg.frame_stack + (n_state if cfg.full_state_obs else 0)
 
@@ -221,27 +225,42 @@ def in_unit_interval(act) -> bool:
 
 # ----------------------------------------------------------------------------- drivers
 def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, cp, SCR, norec, act, pos, c,
-               scales, frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals):
+               scales, frames, st, k, n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals,
+               ended) -> int:
     for t in prange(SCR.shape[0]):  # chunks of envs, one scratch row each (kr.scratch_rows)
         lo, hi = kr.chunk(X.shape[0], SCR.shape[0], t)
         # the chunk's physics, then its envs' arithmetic: a loop of each (rather than both per env)
         # ran the step 3.5 % faster at 1024 distinct speeds and 1.5 % at one (medians of 25
         # alternating blocks); no env's finish_row reads what another env's advance writes
         for b in range(lo, hi):
-            st[b, ST_ACT], st[b, ST_UAUG] = act[b], uaug[b]
-            kr.advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], cmd_eff[b], uaug[b], text[b], n_sub, ip,
-                       cp, SCR[t], norec, 1)
+            a = np.float64(act[b])
+            u, ce = action_input(a, st[b, ST_CMD], c[C_VOLTAGE] != 0.0, c[C_ACTION_SCALE])
+            st[b, ST_ACT], st[b, ST_UAUG] = a, u
+            cmd_eff[b], uaug[b] = ce, u
+            kr.advance(MAT[slot[b]], rows, X[b], FS[b], IS[b], TP[b], ce, u, text[b], n_sub, ip, cp, SCR[t],
+                       norec, 1)
+        n_ended = 0
         for b in range(lo, hi):
             finish_row(b, X, IS[b, kr.IS_DIV] != 0, FS[b, kr.FS_T], TP, pos, c, scales, frames, st, k,
                        n_steps, speed, ref_angle, guidance, command, obs, reward, flags, vals)
+            if flags[F_TERMINATED, b] or flags[F_TRUNCATED, b]:
+                n_ended += 1
+        ended[t] = n_ended
+    total = 0
+    for t in range(SCR.shape[0]):
+        total += ended[t]
+    return total
 
 
-#: One control step of every sub-env: its action ``act`` and voltage ``uaug`` into ``st``, physics
-#: (:func:`flutter_env.sim._kernels.advance`, as :func:`~flutter_env.sim._kernels.step_batch`, the
-#: first 15 arguments being :meth:`BatchStepper.kernel_args`) then :func:`finish_row`, in parallel
-#: over the envs;
-#: and the same on one thread (small batches: no thread wake-up); no reference counting in the
-#: loop (:data:`flutter_env.model.jit.NO_REFCOUNTS`: it would cost more than the pass).
+#: One control step of every sub-env from its action ``act`` (normalised, in [-1, 1]): the actuator
+#: inputs (:func:`flutter_env.envs.core.action_input`, of this step's command ``st[:, ST_CMD]``) into
+#: ``st`` and into the batch's input buffers ``cmd_eff``, ``uaug`` (the first 15 arguments being
+#: :meth:`BatchStepper.fused_args`), physics (:func:`flutter_env.sim._kernels.advance`, as
+#: :func:`~flutter_env.sim._kernels.step_batch`) then :func:`finish_row`, in parallel over the envs;
+#: returns how many envs ended (terminated or truncated; ``ended`` holds the count of each chunk,
+#: one entry per scratch row). And the same on one thread (small batches: no thread wake-up); no
+#: reference counting in the loop (:data:`flutter_env.model.jit.NO_REFCOUNTS`: it would cost more
+#: than the pass).
 step_envs, step_envs_serial = parallel_and_serial(_step_envs, **NO_REFCOUNTS)
 
 

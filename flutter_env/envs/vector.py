@@ -113,6 +113,7 @@ class FinFlutterVectorEnv(VectorEnv):
         self._buf = step_pass.Buffers(N, self.cfg, self._ix, self.system.layout.n_full)
         self._k = self._buf.k
         self._n_clipped = np.zeros(N, np.int64)
+        self._clipped_info: np.ndarray | None = None  # (its read-only copy in the steps' infos)
         self._autoreset = np.zeros(N, bool)  # NEXT_STEP: the sub-envs that the next step resets
         self._resetting = False  # whether any does
         self._skip_noise = np.zeros(N, bool)
@@ -178,6 +179,7 @@ class FinFlutterVectorEnv(VectorEnv):
         buf = self._buf
         self._k[idx] = 0
         self._n_clipped[idx] = 0
+        self._clipped_info = None
         buf.st[idx] = 0.0
         buf.st[idx, step_pass.ST_CMD] = a.command[idx, 0]
         self._noisy = bool(a.noise.any())
@@ -312,37 +314,41 @@ class FinFlutterVectorEnv(VectorEnv):
     def _advance(self, actions: np.ndarray):
         """One control step of every env, without autoreset: (obs, reward, term, trunc, values)."""
         cfg, a_arr, N, buf = self.cfg, self._arr, self.num_envs, self._buf
-        acts = action_batch(actions, N)
-        act = acts[:, 0]
+        if type(actions) is np.ndarray and actions.shape == (N, 1) and actions.dtype.kind == "f":
+            act = actions.reshape(N).astype(np.float64, copy=False)  # (the common call: one conversion)
+        else:
+            act = action_batch(actions, N)[:, 0]
         if not step_pass.in_unit_interval(act):  # some actions need a look
             act = act.copy()  # (float64 actions come as the caller's own array: never changed)
             bad = ~np.isfinite(act) | (act < -1.0) | (act > 1.0)
             for i in np.flatnonzero(bad):
                 act[i], clipped = action_value(float(act[i]), cfg.clip_actions)
                 self._n_clipped[i] += clipped
-        st = buf.st
-        cmd = st[:, step_pass.ST_CMD].copy()  # this step's command (the pass set it last step)
-        u_aug, cmd_eff = core.action_inputs(act, cmd, cfg)
+                self._clipped_info = None
         if self._noisy:
             self._draw_noise(self._rows)
         bs = self._stepper
         obs, reward, flags, vals = buf.outputs(N)
         kernel = step_pass.step_envs_serial if bs.serial() else step_pass.step_envs
-        # (the pass writes the action and voltage into ``st``; the inputs are read as they are)
-        kernel(*bs.kernel_args(cmd_eff, u_aug), act, buf.pos, buf.c, buf.scales, buf.frames, st, self._k,
-               buf.n_steps, a_arr.speed, a_arr.ref_angle, a_arr.guidance, a_arr.command, obs, reward, flags,
-               vals)
-        finite, terminated, truncated = flags
+        # (the pass computes the actuator inputs into ``st`` and the batch's input buffers)
+        n_ended = kernel(*bs.fused_args(), act, buf.pos, buf.c, buf.scales, buf.frames, buf.st, self._k,
+                         buf.n_steps, a_arr.speed, a_arr.ref_angle, a_arr.guidance, a_arr.command, obs,
+                         reward, flags, vals, buf.ended)
+        terminated, truncated = flags[step_pass.F_TERMINATED], flags[step_pass.F_TRUNCATED]
         if self.render_mode is not None:
-            self._record(u_aug)
+            self._record(buf.st[:, step_pass.ST_UAUG])
+        if self._clipped_info is None:  # (a read-only copy, replaced when a count changes)
+            self._clipped_info = self._n_clipped.copy()
+            self._clipped_info.flags.writeable = False
         row = list(vals)  # (its rows as views, in one call)
         info = {"reward_terms": {k: row[step_pass.V_LCO + j] for j, k in enumerate(step_pass.TERM_ROWS)},
                 "friction_power_w": row[step_pass.V_POWER], "friction_energy_j": row[step_pass.V_ENERGY],
                 "fin_angle_deg": row[step_pass.V_FIN_DEG], "command_deg": row[step_pass.V_CMD_DEG],
-                "voltage_aug_v": row[step_pass.V_UAUG], "n_clipped_actions": self._n_clipped.copy(),
+                "voltage_aug_v": row[step_pass.V_UAUG], "n_clipped_actions": self._clipped_info,
                 "t": row[step_pass.V_T], "substep_s": row[step_pass.V_SUBSTEP]}
         reasons = None  # (set below exactly when some sub-env ended: _StepValues.ended)
-        if np.count_nonzero(flags[step_pass.F_TERMINATED:]):  # (one call for both rows)
+        if n_ended:
+            finite = flags[step_pass.F_FINITE]
             done = terminated | truncated
             reasons = np.full(N, None, dtype=object)
             t_div = bs.t_diverged

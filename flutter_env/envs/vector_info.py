@@ -18,30 +18,52 @@ import numpy as np
 def masked(values: dict, mask: np.ndarray, every: bool = False) -> dict:
     """``values`` (arrays over the sub-envs, nested dicts allowed) in the vector layout under ``mask``.
 
-    The arrays are used as they are (callers pass fresh ones); entries outside ``mask`` are
-    cleared to 0 / ``None`` so that they carry nothing from an ignored step. ``every``: the
+    The arrays are used as they are (callers pass fresh ones, or read-only ones that they
+    share between steps); entries outside ``mask`` are cleared to 0 / ``None`` (in a copy of a
+    read-only array) so that they carry nothing from an ignored step. ``every``: the
     caller knows that ``mask`` is all true (the common step: nothing to check or clear), and
     every ``_key`` is that one array, which must be read-only (so that no key's mask changes
     another's; the env keeps one for all its steps).
     """
     if every:
         assert not mask.flags.writeable
-        return _masked(values, None, mask, shared=True)
+        return _shared_mask(values, mask)
     if not mask.any():  # no sub-env reports these keys: absent, as in SyncVectorEnv
         return {}
     return _masked(values, None if mask.all() else ~mask, mask)
 
 
-def _masked(values: dict, off: np.ndarray | None, mask: np.ndarray, shared: bool = False) -> dict:
+_MASK_KEYS: dict[str, str] = {}  # key -> "_key", made once per key (a step's info has a dozen)
+
+
+def _mask_key(key: str) -> str:
+    mk = _MASK_KEYS.get(key)
+    if mk is None:
+        mk = _MASK_KEYS[key] = "_" + key
+    return mk
+
+
+def _shared_mask(values: dict, mask: np.ndarray) -> dict:
+    """``values`` in the vector layout, every ``_key`` the one all-true ``mask`` (nothing cleared)."""
+    out: dict = {}
+    for key, v in values.items():
+        out[key] = _shared_mask(v, mask) if type(v) is dict else v  # (plain dicts and arrays)
+        out[_mask_key(key)] = mask
+    return out
+
+
+def _masked(values: dict, off: np.ndarray | None, mask: np.ndarray) -> dict:
     out: dict = {}
     for key, v in values.items():
         if type(v) is dict:  # (the env's info values: plain dicts and arrays)
-            out[key] = _masked(v, off, mask, shared)
+            out[key] = _masked(v, off, mask)
         else:
             if off is not None:
+                if not v.flags.writeable:  # (a value the env shares between steps: cleared in a copy)
+                    v = v.copy()
                 v[off] = None if v.dtype == object else 0
             out[key] = v
-        out["_" + key] = mask if shared else mask.copy()
+        out[_mask_key(key)] = mask.copy()
     return out
 
 

@@ -258,6 +258,13 @@ class BatchStepper:
         return (self.sets.mat, self.rows, self.slot, self.X, self.FS, self.IS, self.TP, cmd, u_aug, t_ext, k,
                 self.ip, self.cp, self.SCR, self._norec)
 
+    def fused_args(self, t_ext=0.0, n_substeps: int | None = None) -> tuple:
+        """:meth:`kernel_args` whose ``cmd`` and ``u_aug`` (entries 7 and 8) are the batch's own input
+        buffers, for a fused caller whose compiled code writes each trajectory's inputs there before
+        it advances that trajectory (:func:`flutter_env.envs.step_pass.step_envs`)."""
+        self._held["cmd"] = self._held["u_aug"] = None  # (the caller's values from now on)
+        return self.kernel_args(self._cmd, self._uaug, t_ext, n_substeps)
+
     def run(self, n_ctrl: int, cmd=0.0, u_aug=0.0, t_ext=0.0, record: str = "delta") -> np.ndarray:
         """Advance ``n_ctrl`` control steps with held inputs in one call; returns ``(N, n_ctrl+1)``.
 
