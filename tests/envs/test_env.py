@@ -122,6 +122,26 @@ def test_bad_actions_and_config():
             FinFlutterEnv(**bad)
 
 
+
+def test_vector_clipped_action_counts_are_each_steps_own():
+    """Each step's ``n_clipped_actions`` keeps its values (a later clip makes a new array), also
+    under a partial mask (the NEXT_STEP reset step of some sub-envs)."""
+    venv = FinFlutterVectorEnv(3, episode_duration=0.003, clip_actions=True)  # 3 steps an episode
+    venv.reset(seed=0)
+    a = np.array([[3.0], [0.0], [0.0]])
+    i1 = venv.step(a)[4]
+    venv.reset(options={"reset_mask": np.array([True, False, False])})  # sub-env 0: count 0, a step behind
+    i2 = venv.step(a)[4]
+    i3 = venv.step(a)[4]  # sub-envs 1, 2 truncated
+    i4 = venv.step(a)[4]  # ... reset now (their action ignored); sub-env 0 truncated
+    assert [i["n_clipped_actions"].tolist() for i in (i1, i2, i3)] == [[1, 0, 0], [1, 0, 0], [2, 0, 0]]
+    assert i4["n_clipped_actions"].tolist() == [3, 0, 0]
+    assert i4["_n_clipped_actions"].tolist() == [True, False, False]
+    assert i4["_scenario"].tolist() == [False, True, True]
+    i5 = venv.step(np.array([[3.0], [5.0], [0.0]]))[4]  # sub-env 0 reset (action ignored); 1 clipped
+    assert i5["n_clipped_actions"].tolist() == [0, 1, 0] and i4["n_clipped_actions"].tolist() == [3, 0, 0]
+
+
 def test_render_rgb_array():
     env = gym.make("flutter_env/FinFlutter-Freeplay-v0", render_mode="rgb_array", episode_duration=0.05)
     env.reset(seed=0)
@@ -157,11 +177,14 @@ def test_fuzz_extremes_never_nan():
     assert n_term >= 1  # the high speeds diverge
 
 
-def test_vector_env_matches_single_envs_step_for_step():
-    cfg = dict(SCENARIOS["FinFlutter-Randomized-v0"], episode_duration=0.04, sensor_noise_deg=0.005)
+@pytest.mark.parametrize("action", [{}, {"action_mode": "command", "max_offset_deg": 0.5}])
+def test_vector_env_matches_single_envs_step_for_step(action):
+    """The batched env (its step pass maps the actions to the actuator inputs) is the single env's
+    ``core.action_inputs`` in either action mode, bit for bit."""
+    kw = dict(episode_duration=0.04, sensor_noise_deg=0.005, **action)
+    cfg = dict(SCENARIOS["FinFlutter-Randomized-v0"], **kw)
     venv = gym.make_vec("flutter_env/FinFlutter-Randomized-v0", num_envs=3,
-                        vectorization_mode="vector_entry_point", episode_duration=0.04,
-                        sensor_noise_deg=0.005)
+                        vectorization_mode="vector_entry_point", **kw)
     obs, _ = venv.reset(seed=20)
     singles = [FinFlutterEnv(cfg) for _ in range(3)]
     for i, e in enumerate(singles):
@@ -170,12 +193,14 @@ def test_vector_env_matches_single_envs_step_for_step():
     done_prev = np.zeros(3, bool)
     for _ in range(100):
         a = rng.uniform(-1, 1, (3, 1)).astype(np.float32)
-        o, r, te, tr, _ = venv.step(a)
+        o, r, te, tr, info = venv.step(a)
         for i, e in enumerate(singles):
             if done_prev[i]:
                 oi, ri = e.reset()[0], 0.0
             else:
-                oi, ri, _, _, _ = e.step(a[i])
+                oi, ri, _, _, info_i = e.step(a[i])
+                assert (info["voltage_aug_v"][i], info["command_deg"][i]) == (info_i["voltage_aug_v"],
+                                                                              info_i["command_deg"])
             np.testing.assert_array_equal(o[i], oi)
             assert r[i] == ri
         done_prev = te | tr

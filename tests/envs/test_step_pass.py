@@ -105,3 +105,24 @@ def test_parallel_pass_is_the_serial_pass_bit_for_bit(monkeypatch):
             np.testing.assert_array_equal(a, b)
     ended = sum(int(np.sum(x)) for x in par[4::7]) + sum(int(np.sum(x)) for x in par[5::7])
     assert ended > 71  # resets happened (every env truncates at 1000 steps, some diverge before)
+
+
+@pytest.mark.parametrize("mode", ["voltage", "command"])
+def test_action_inputs_of_numbers_and_arrays(mode):
+    """``core.action_inputs``: u_aug = a·max_voltage (voltage mode) or δ_cmd + a·max_offset (command
+    mode), the same for numbers and arrays (one compiled form, :func:`core.action_input`)."""
+    from flutter_env.envs.config import make_config
+    from flutter_env.envs.core import action_inputs
+
+    cfg = make_config(None, action_mode=mode, max_voltage=28.0, max_offset_deg=0.5)
+    a, cmd = np.array([-1.0, 0.3, 1.0]), np.array([0.01, -0.02, 0.0])
+    u, c = action_inputs(a, cmd, cfg)
+    if mode == "voltage":
+        np.testing.assert_array_equal(u, a * 28.0)
+        np.testing.assert_array_equal(c, cmd)
+    else:
+        np.testing.assert_array_equal(u, np.zeros(3))
+        np.testing.assert_array_equal(c, cmd + a * math.radians(0.5))
+    assert action_inputs(0.3, -0.02, cfg) == (u[1], c[1])
+    u2, c2 = action_inputs(a[:, None], -0.02, cfg)  # (broadcast: one command for every action)
+    assert u2.shape == c2.shape == (3, 1) and c2[1, 0] == c[1]
