@@ -23,7 +23,9 @@ Info is in Gymnasium's vector layout (:mod:`flutter_env.envs.vector_info`): the 
 keys (``reward_terms`` {lco, friction, effort, tracking}, ``friction_power_w``,
 ``friction_energy_j``, ``fin_angle_deg``, ``command_deg``, ``voltage_aug_v``,
 ``n_clipped_actions``, ``t``, ``substep_s``, ``termination_reason``; ``scenario`` on a reset), each an
-array over the sub-envs with its ``_key`` mask, and the same values.
+array over the sub-envs with its ``_key`` mask, and the same values. The arrays are new at each
+step, except ``n_clipped_actions`` (read-only, shared by the steps until a count changes) and
+the all-true ``_key`` masks of a step where every sub-env reports (one read-only array).
 
 Public API beyond Gymnasium's ``VectorEnv``:
 
