@@ -63,7 +63,7 @@ def _median_rate(fn, n_items: int, repeats: int) -> float:
     return float(np.median(rates))
 
 
-def _kernel_like(venv):
+def kernel_like(venv):
     """A bare :class:`BatchStepper` on the sub-envs' current scenarios (what the env steps)."""
     from flutter_env.sim.batch import BatchStepper
 
@@ -85,7 +85,7 @@ def _paired(venv, n_steps: int, repeats: int, kernel=None, restart=None) -> tupl
     """
     n = venv.num_envs
     acts = np.zeros((n, 1), np.float32)
-    bs = kernel if kernel is not None else _kernel_like(venv)
+    bs = kernel if kernel is not None else kernel_like(venv)
     zero = np.zeros(n)
     t_env, t_ker = [], []
     for _ in range(repeats + 1):  # the first pair warms caches and is dropped
@@ -148,7 +148,7 @@ def run_env_bench(quick: bool = False) -> dict:
     venv = gym.make_vec(ENV_ID, randomize=SPEEDS, **mk)
     episode_steps = venv.unwrapped.cfg.n_steps
     venv.reset(seed=1)
-    kernel = _kernel_like(venv)
+    kernel = kernel_like(venv)
     # (the kernel runs episodes from release too, as the env does: a release transient and a
     # settled limit cycle need not cost the same per step; measured here within 1-2 %)
     release = np.radians([s["delta0_deg"] for s in venv.unwrapped.scenarios])
