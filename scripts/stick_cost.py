@@ -12,9 +12,13 @@ again. It prints µs per trajectory-step of each (medians of ``--repeats``)::
 Measured on 2 cores (0.9.0, 2026-12-24, five runs): at rest 1.7–2.0× the cost of the
 trajectories from release (e.g. 3.10 against 1.70 µs). Not the iterated Newton of the
 friction solve (``NEWTON_MAX = 0`` in ``sim/_kernels.py`` left it at 3.16 against 1.58 µs) and
-not mainly denormals (flush-to-zero and denormals-are-zero set in MXCSR: 1.67–1.74×); the
-cause is open. A policy that suppresses the LCO brings the fin to rest, so its episodes may
-simulate at this cost.
+not mainly denormals (flush-to-zero and denormals-are-zero set in MXCSR: 1.67–1.74×), not
+located mode switches (none at rest, counted in a copy of the kernel). A likely cause, not yet
+measured: the rate at rest is round-off (|δ̇| ~ 1e-17 rad/s) whose sign flips within a substep,
+and ``bristle_moments`` splits a substep at each reversal of the velocity profile (4 or 6
+frozen-velocity parts instead of 2, and the friction solve's partials then by finite
+differences, three such evaluations). A policy that suppresses the LCO brings the fin to rest,
+so its episodes may simulate at this cost.
 """
 
 from __future__ import annotations
