@@ -13,12 +13,16 @@ Measured on 2 cores (0.9.0, 2026-12-24, five runs): at rest 1.7–2.0× the cost
 trajectories from release (e.g. 3.10 against 1.70 µs). Not the iterated Newton of the
 friction solve (``NEWTON_MAX = 0`` in ``sim/_kernels.py`` left it at 3.16 against 1.58 µs) and
 not mainly denormals (flush-to-zero and denormals-are-zero set in MXCSR: 1.67–1.74×), not
-located mode switches (none at rest, counted in a copy of the kernel). A likely cause, not yet
-measured: the rate at rest is round-off (|δ̇| ~ 1e-17 rad/s) whose sign flips within a substep,
-and ``bristle_moments`` splits a substep at each reversal of the velocity profile (4 or 6
+located mode switches (none at rest, counted in a copy of the kernel). The cause: the rate at
+rest is round-off (|δ̇| ~ 1e-17 rad/s) whose sign flips within a substep, and
+``bristle_moments`` splits a substep at each reversal of the velocity profile (4 or 6
 frozen-velocity parts instead of 2, and the friction solve's partials then by finite
-differences, three such evaluations). A policy that suppresses the LCO brings the fin to rest,
-so its episodes may simulate at this cost.
+differences, three such evaluations). A copy of the kernel whose ``_profile_roots`` reports no
+reversal when ``|v0|, |v1|, |vm| < 1e-12`` rad/s (not bit for bit, so not in the package: a
+numerics change for a new env version) took the at-rest cost down to that of the trajectories
+still moving: 1.41 / 1.58 µs against 1.44 / 1.61 µs, where the package read 1.78 / 2.07
+against 1.43 / 1.36 µs (two alternating runs each). A policy that suppresses the LCO brings
+the fin to rest, so its episodes simulate at this cost.
 """
 
 from __future__ import annotations
