@@ -27,43 +27,24 @@ def masked(values: dict, mask: np.ndarray, every: bool = False) -> dict:
     """
     if every:
         assert not mask.flags.writeable
-        return _shared_mask(values, mask)
+        return _masked(values, None, mask, shared=True)
     if not mask.any():  # no sub-env reports these keys: absent, as in SyncVectorEnv
         return {}
     return _masked(values, None if mask.all() else ~mask, mask)
 
 
-_MASK_KEYS: dict[str, str] = {}  # key -> "_key", made once per key (a step's info has a dozen)
-
-
-def _mask_key(key: str) -> str:
-    mk = _MASK_KEYS.get(key)
-    if mk is None:
-        mk = _MASK_KEYS[key] = "_" + key
-    return mk
-
-
-def _shared_mask(values: dict, mask: np.ndarray) -> dict:
-    """``values`` in the vector layout, every ``_key`` the one all-true ``mask`` (nothing cleared)."""
-    out: dict = {}
-    for key, v in values.items():
-        out[key] = _shared_mask(v, mask) if type(v) is dict else v  # (plain dicts and arrays)
-        out[_mask_key(key)] = mask
-    return out
-
-
-def _masked(values: dict, off: np.ndarray | None, mask: np.ndarray) -> dict:
+def _masked(values: dict, off: np.ndarray | None, mask: np.ndarray, shared: bool = False) -> dict:
     out: dict = {}
     for key, v in values.items():
         if type(v) is dict:  # (the env's info values: plain dicts and arrays)
-            out[key] = _masked(v, off, mask)
+            out[key] = _masked(v, off, mask, shared)
         else:
             if off is not None:
                 if not v.flags.writeable:  # (a value the env shares between steps: cleared in a copy)
                     v = v.copy()
                 v[off] = None if v.dtype == object else 0
             out[key] = v
-        out[_mask_key(key)] = mask.copy()
+        out["_" + key] = mask if shared else mask.copy()
     return out
 
 
