@@ -28,7 +28,6 @@ the fin to rest, so its episodes simulate at this cost.
 from __future__ import annotations
 
 import argparse
-import math
 import time
 
 import gymnasium as gym
@@ -38,14 +37,9 @@ from flutter_env.envs import bench_env
 from flutter_env.sim.batch import BatchStepper
 
 
-def _batch(env, like: BatchStepper, idx: np.ndarray) -> BatchStepper:
-    """A batch of trajectories ``idx`` of ``like`` in their current states."""
-    sc, cfg = env.scenarios, env.cfg
-    fr = {k: np.array([sc[i][k] for i in idx]) for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "Vs")}
-    fr["enabled"] = np.array([float(sc[i]["friction_enabled"]) for i in idx])
-    bs = BatchStepper(env.system, like.speeds[idx], substep=cfg.substep, control_dt=cfg.control_dt,
-                      delta_limit=math.radians(cfg.delta_limit_deg),
-                      freeplay=np.radians([sc[i]["freeplay_deg"] for i in idx]), friction=fr)
+def _batch(venv, like: BatchStepper, idx: np.ndarray) -> BatchStepper:
+    """A batch of trajectories ``idx`` of ``like`` (the sub-envs' kernel) in their current states."""
+    bs = bench_env.kernel_like(venv, idx)
     bs.X[:], bs.FS[:], bs.IS[:] = like.X[idx], like.FS[idx], like.IS[idx]
     return bs
 
@@ -76,7 +70,7 @@ def main() -> None:
     speed = np.abs(settled.X[:, ix["delta_dot"]]) + np.abs(settled.X[:, ix["omega0"]])
     rest, moving = np.flatnonzero(speed < 1e-8), np.flatnonzero(speed >= 1e-8)
     print(f"after {args.seconds:g} s: {rest.size} trajectories at rest, {moving.size} moving")
-    batches = {name: _batch(env, settled, idx) for name, idx in (("at rest", rest), ("moving", moving))
+    batches = {name: _batch(venv, settled, idx) for name, idx in (("at rest", rest), ("moving", moving))
                if idx.size}
     batches["all from release"] = bench_env.kernel_like(venv)
     for bs in batches.values():

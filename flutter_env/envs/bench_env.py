@@ -63,12 +63,17 @@ def _median_rate(fn, n_items: int, repeats: int) -> float:
     return float(np.median(rates))
 
 
-def kernel_like(venv):
-    """A bare :class:`BatchStepper` on the sub-envs' current scenarios (what the env steps)."""
+def kernel_like(venv, idx=None):
+    """A bare :class:`BatchStepper` on the sub-envs' current scenarios (what the env steps), at release.
+
+    ``idx`` (optional): only those sub-envs, in that order.
+    """
     from flutter_env.sim.batch import BatchStepper
 
     env = venv.unwrapped
     cfg, sc = env.cfg, env.scenarios
+    if idx is not None:
+        sc = [sc[i] for i in idx]
     fr = {k: np.array([s[k] for s in sc]) for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "Vs")}
     fr["enabled"] = np.array([float(s["friction_enabled"]) for s in sc])
     bs = BatchStepper(env.system, np.array([s["speed_m_s"] for s in sc]), substep=cfg.substep,

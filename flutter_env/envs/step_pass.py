@@ -233,7 +233,7 @@ def _step_envs(MAT, rows, slot, X, FS, IS, TP, cmd_eff, uaug, text, n_sub, ip, c
         # ran the step 3.5 % faster at 1024 distinct speeds and 1.5 % at one (medians of 25
         # alternating blocks); no env's finish_row reads what another env's advance writes
         for b in range(lo, hi):
-            a = np.float64(act[b])
+            a = act[b]  # (float64: the env converts the actions)
             u, ce = action_input(a, st[b, ST_CMD], c[C_VOLTAGE] != 0.0, c[C_ACTION_SCALE])
             st[b, ST_ACT], st[b, ST_UAUG] = a, u
             cmd_eff[b], uaug[b] = ce, u
